@@ -1,0 +1,59 @@
+"""Argument checks shared by the whole package.
+
+Every check raises :class:`ValueError` with a message that names the argument, the value
+it got and what is allowed, e.g. ``"TimeVaryingForcing: tn = 0.9 is invalid: must satisfy
+0 < tn < tf (tf = 0.8)"``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["as_float_array", "require", "fmt"]
+
+
+def fmt(value) -> str:
+    """Format a scalar or array value compactly for an error message."""
+    arr = np.asarray(value)
+    if arr.ndim == 0:
+        try:
+            return repr(float(arr))
+        except (TypeError, ValueError):
+            return repr(value)
+    if arr.size <= 8:
+        return np.array2string(arr, separator=", ", precision=6)
+    return f"array of shape {arr.shape}"
+
+
+def as_float_array(owner: str, name: str, value, *, shape: tuple | None = None) -> np.ndarray:
+    """Convert ``value`` to a float64 array that is finite everywhere.
+
+    Parameters
+    ----------
+    owner : str
+        Who checks (class or function name), used as the message prefix.
+    name : str
+        The argument's name.
+    value : array_like
+        The value to check.
+    shape : tuple of int, optional
+        Required shape; ``None`` accepts any shape.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}: {name} = {value!r} is invalid: must be a real number or array") from None
+    if shape is not None and arr.shape != tuple(shape):
+        raise ValueError(f"{owner}: {name} has shape {arr.shape}, expected {tuple(shape)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{owner}: {name} = {fmt(arr)} is invalid: must be finite (no NaN or inf)")
+    return arr
+
+
+def require(ok, owner: str, name: str, value, allowed: str) -> None:
+    """Raise ``ValueError`` unless ``ok`` holds everywhere.
+
+    The message reads ``"{owner}: {name} = {value} is invalid: must {allowed}"``.
+    """
+    if not np.all(ok):
+        raise ValueError(f"{owner}: {name} = {fmt(value)} is invalid: must {allowed}")

@@ -1,0 +1,80 @@
+"""Conventional SMC: no forcing function, f = 0."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, vectorize
+
+from .._validation import fmt
+from .base import ForcingFunction
+
+__all__ = ["ZeroForcing", "zero_state"]
+
+
+@njit(cache=True)
+def zero_state(t, c, e0, de0):
+    """(f, f', e, e', e'') of conventional SMC on the sliding surface e' = -c e.
+
+    Valid for the error only when s(0) = de0 + c e0 = 0.
+    """
+    ex = math.exp(-c * t)
+    return 0.0, 0.0, e0 * ex, -c * e0 * ex, c * c * e0 * ex
+
+
+@vectorize(["float64(int64, float64, float64, float64, float64)"], cache=True)
+def _zero_ufunc(which, t, c, e0, de0):
+    return zero_state(t, c, e0, de0)[which]
+
+
+@dataclass(frozen=True, slots=True)
+class ZeroForcing(ForcingFunction):
+    """Conventional sliding-mode control: f(t) = 0 in (2).
+
+    Parameters
+    ----------
+    c : float or ndarray, shape (n,)
+        Slope of the sliding surface s = e' + c e, c > 0.
+    e0, de0 : float or ndarray, shape (n,)
+        Error and error rate at t = 0.
+
+    Notes
+    -----
+    f = 0 violates condition (C1) unless s(0) = de0 + c e0 = 0: in general the motion starts
+    off the surface and has a *reaching phase*, during which the controller's switching term
+    enforces the reaching condition
+
+        sigma_i sigma_i' <= -eta_i |sigma_i|,   eta_i > 0,
+
+    so sigma_i reaches 0 in a time of at most |sigma_i(0)| / eta_i, and only then the
+    error follows the surface e' = -c e. The ideal sliding response e(t) = e0 exp(-c t)
+    therefore exists only when s(0) = 0; :meth:`error` and its derivatives raise
+    ``ValueError`` otherwise. :meth:`value` and :meth:`rate` (both zero) always work.
+    """
+
+    c: np.ndarray
+    e0: np.ndarray
+    de0: np.ndarray
+
+    kind = "none"
+
+    def __post_init__(self) -> None:
+        self._check_common()
+
+    @property
+    def on_surface(self) -> np.ndarray:
+        """Whether s(0) = de0 + c e0 = 0 (to rounding), per joint."""
+        scale = np.abs(self.de0) + self.c * np.abs(self.e0)
+        return np.abs(self.k) <= 1e-12 * np.maximum(scale, 1e-300)
+
+    def _evaluate(self, which: int, t: np.ndarray) -> np.ndarray:
+        if which >= 2 and not np.all(self.on_surface):
+            raise ValueError(
+                "ZeroForcing: the ideal sliding response exists only when s(0) = de0 + c e0 = 0, "
+                f"but s(0) = {fmt(self.k)}; conventional SMC first has a reaching phase "
+                "(sigma sigma' <= -eta |sigma|), so use ExponentialForcing or TimeVaryingForcing "
+                "for a motion that starts on the surface"
+            )
+        return np.asarray(_zero_ufunc(which, t, self.c, self.e0, self.de0), dtype=float)

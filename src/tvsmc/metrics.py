@@ -1,0 +1,172 @@
+"""Indices of performance: pure functions of sampled signals or of closed forms.
+
+Sampled signals have time as the first axis: ``x`` of shape ``(n_steps,)`` or
+``(n_steps, n)``; the result has the trailing shape (one value per joint).
+
+* IAE = int_0^T |e| dt and ITAE = int_0^T t |e| dt (paper section 4, T = 1 s);
+* settling time into a band (default 5 % of |e(0)|);
+* peak magnitude max |x|;
+* total variation sum |x[k+1] - x[k]|, the chattering index of a control signal.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+from scipy import integrate
+
+from ._validation import as_float_array, require
+
+__all__ = [
+    "iae",
+    "itae",
+    "iae_exact",
+    "itae_exact",
+    "settling_time",
+    "peak",
+    "total_variation",
+]
+
+
+def _sampled(owner: str, t, x, T: float | None):
+    t = as_float_array(owner, "t", t)
+    x = as_float_array(owner, "x", x)
+    if t.ndim != 1 or t.size < 2:
+        raise ValueError(f"{owner}: t must be a 1-D array of at least 2 samples, got shape {t.shape}")
+    if x.shape[:1] != t.shape:
+        raise ValueError(f"{owner}: x has shape {x.shape}; its first axis must match t's length {t.size}")
+    require(np.diff(t) > 0, owner, "t", t, "be strictly increasing")
+    if T is not None:
+        T = float(as_float_array(owner, "T", T))
+        require(T > t[0], owner, "T", T, f"be > t[0] = {t[0]}")
+        require(T <= t[-1] + 1e-12 * max(1.0, abs(t[-1])), owner, "T", T, f"be <= t[-1] = {t[-1]} (the signal's end)")
+        keep = t < T
+        xT = np.array([np.interp(T, t, col) for col in x.reshape(t.size, -1).T]).reshape(x.shape[1:])
+        t = np.concatenate([t[keep], [T]])
+        x = np.concatenate([x[keep], xT[None]], axis=0)
+    return t, x
+
+
+def iae(t, x, T: float | None = 1.0) -> np.ndarray:
+    """Integral of absolute error over [t[0], T] by the trapezoidal rule.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n_steps,)
+        Sample times, strictly increasing.
+    x : ndarray, shape (n_steps,) or (n_steps, n)
+        Error samples.
+    T : float or None
+        Upper limit (default 1 s, the paper's); ``None`` integrates over all samples. The
+        signal is interpolated linearly at T.
+    """
+    t, x = _sampled("iae", t, x, T)
+    return integrate.trapezoid(np.abs(x), t, axis=0)
+
+
+def itae(t, x, T: float | None = 1.0) -> np.ndarray:
+    """Integral of time-weighted absolute error over [t[0], T] (trapezoidal rule)."""
+    t, x = _sampled("itae", t, x, T)
+    w = t.reshape((-1,) + (1,) * (x.ndim - 1))
+    return integrate.trapezoid(w * np.abs(x), t, axis=0)
+
+
+def _exact(fun: Callable[[float], np.ndarray], T: float, points: Sequence[float], weight: bool) -> np.ndarray:
+    pts = sorted(p for p in points if 0.0 < p < T)
+    edges = [0.0, *pts, T]
+    probe = np.asarray(fun(0.0), dtype=float)
+    out = np.zeros(probe.shape)
+    for idx in np.ndindex(probe.shape):
+        def integrand(s, idx=idx):
+            v = abs(float(np.asarray(fun(s))[idx]))
+            return s * v if weight else v
+
+        total = 0.0
+        for a, b in zip(edges[:-1], edges[1:]):
+            val, _ = integrate.quad(integrand, a, b, epsabs=1e-14, epsrel=1e-12, limit=400)
+            total += val
+        out[idx] = total
+    return out
+
+
+def iae_exact(error: Callable[[float], np.ndarray], T: float = 1.0, points: Sequence[float] = ()) -> np.ndarray:
+    """IAE of a closed-form error by adaptive quadrature (QUADPACK via scipy.integrate.quad).
+
+    Parameters
+    ----------
+    error : callable
+        ``error(t)`` for scalar t, returning a scalar or an array of shape (n,), e.g.
+        :meth:`tvsmc.TimeVaryingForcing.error`.
+    T : float
+        Upper limit, > 0 (default 1 s).
+    points : sequence of float
+        Break points where the closed form changes branch (tn, tf), used as interval edges.
+    """
+    T = float(as_float_array("iae_exact", "T", T))
+    require(T > 0, "iae_exact", "T", T, "be > 0")
+    return _exact(error, T, points, weight=False)
+
+
+def itae_exact(error: Callable[[float], np.ndarray], T: float = 1.0, points: Sequence[float] = ()) -> np.ndarray:
+    """ITAE of a closed-form error by adaptive quadrature; see :func:`iae_exact`."""
+    T = float(as_float_array("itae_exact", "T", T))
+    require(T > 0, "itae_exact", "T", T, "be > 0")
+    return _exact(error, T, points, weight=True)
+
+
+def settling_time(t, x, band=None, fraction: float = 0.05, reference=None) -> np.ndarray:
+    """First time after which |x| stays within the band, per joint.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n_steps,)
+    x : ndarray, shape (n_steps,) or (n_steps, n)
+    band : float or ndarray, shape (n,), optional
+        Half-width of the band. Default ``fraction * |reference|``.
+    fraction : float
+        Fraction of ``|reference|`` used when ``band`` is not given (default 5 %).
+    reference : float or ndarray, optional
+        Size the band refers to; default the initial value ``x[0]``.
+
+    Returns
+    -------
+    ndarray
+        The time at which |x| last crosses into the band, by linear interpolation between
+        the last sample outside and the first sample inside; ``t[0]`` if x never leaves it;
+        ``inf`` if the last sample is still outside.
+    """
+    t, x = _sampled("settling_time", t, x, None)
+    if band is None:
+        ref = x[0] if reference is None else as_float_array("settling_time", "reference", reference)
+        band = fraction * np.abs(ref)
+    band = np.broadcast_to(as_float_array("settling_time", "band", band), x.shape[1:])
+    require(band >= 0, "settling_time", "band", band, "be >= 0")
+    ax = np.abs(x).reshape(t.size, -1)
+    bd = band.reshape(-1)
+    out = np.empty(ax.shape[1])
+    for j in range(ax.shape[1]):
+        outside = np.flatnonzero(ax[:, j] > bd[j])
+        if outside.size == 0:
+            out[j] = t[0]
+            continue
+        i = outside[-1]
+        if i == t.size - 1:
+            out[j] = np.inf
+            continue
+        a0, a1 = ax[i, j], ax[i + 1, j]
+        frac = (a0 - bd[j]) / (a0 - a1) if a0 != a1 else 1.0
+        out[j] = t[i] + frac * (t[i + 1] - t[i])
+    return out.reshape(x.shape[1:])
+
+
+def peak(x) -> np.ndarray:
+    """Peak magnitude max |x| over the first (time) axis."""
+    x = as_float_array("peak", "x", x)
+    return np.max(np.abs(x), axis=0)
+
+
+def total_variation(x) -> np.ndarray:
+    """Total variation sum_k |x[k+1] - x[k]| over the time axis: the chattering index."""
+    x = as_float_array("total_variation", "x", x)
+    return np.sum(np.abs(np.diff(x, axis=0)), axis=0)

@@ -1,0 +1,210 @@
+"""Abstract interface of an n-link rigid manipulator.
+
+The plant of the paper (Lu, Chiu, Chen 2010, eq. (1)) is
+
+    M(q) q'' + C(q, q') q' + g(q) = tau,
+
+with a model that is linear in a parameter vector p (eq. (4)). Every concrete
+manipulator in :mod:`tvsmc.plants` derives from :class:`Manipulator`.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+__all__ = ["Manipulator", "as_joint_array"]
+
+
+def as_joint_array(x, name: str, n: int) -> np.ndarray:
+    """Convert a joint-space argument to a finite float array, shape ``(n,)`` or ``(B, n)``.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (B, n)
+        Joint-space quantity (angles, rates, torques, ...).
+    name : str
+        Name of the argument, used in the error message.
+    n : int
+        Number of joints.
+
+    Returns
+    -------
+    ndarray, shape (n,) or (B, n)
+        ``x`` as a float64 array.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` has another shape or contains a NaN or an infinity.
+    """
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim not in (1, 2) or a.shape[-1] != n:
+        raise ValueError(
+            f"{name} must have shape ({n},) or (B, {n}), got shape {a.shape}"
+        )
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite, got {a!r}")
+    return a
+
+
+class Manipulator(ABC):
+    """Rigid n-link manipulator ``M(q) q'' + C(q, q') q' + g(q) = tau``.
+
+    Contract of a subclass:
+
+    1. ``n`` : int, the number of joints.
+    2. ``parameter_names`` : tuple of str, length m, the names of the entries of p.
+    3. ``parameters`` : ndarray, shape (m,), the parameter vector p of eq. (4).
+    4. ``inertia(q)`` : ndarray, shape (n, n), the mass matrix M(q), symmetric
+       positive definite.
+    5. ``coriolis(q, qd)`` : ndarray, shape (n, n), the Coriolis/centrifugal matrix
+       C(q, q') in Christoffel form, so that ``dM/dt - 2 C`` is skew-symmetric.
+    6. ``gravload(q)`` : ndarray, shape (n,), the gravity torque g(q).
+    7. ``accel(q, qd, tau)`` : ndarray, shape (n,), the forward dynamics
+       ``q'' = M^-1 (tau - C q' - g)``.
+    8. ``regressor(q, qd, v, vd)`` : ndarray, shape (n, m), the regressor H with
+       ``H @ p == M(q) vd + C(q, qd) v + g(q)`` (eq. (4)).
+    9. ``energy(q, qd)`` : float, kinetic plus potential energy; it is constant
+       along unforced motion (tau = 0).
+    10. ``with_payload(payload)`` : the same arm carrying another tip payload
+        (a new, immutable object; the original is unchanged).
+
+    Arguments may be batched, ``(B, n)`` instead of ``(n,)``; the batching rule is
+    ``f(X)[b] == f(X[b])``. Wrong shapes or non-finite values raise ``ValueError``
+    naming the argument.
+
+    Notes
+    -----
+    Implementations are immutable: the model holds parameters only; per-run state
+    belongs to the simulator.
+    """
+
+    __slots__ = ()
+
+    @property
+    @abstractmethod
+    def n(self) -> int:
+        """Number of joints."""
+
+    @property
+    @abstractmethod
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the entries of the parameter vector p, length m."""
+
+    @property
+    @abstractmethod
+    def parameters(self) -> np.ndarray:
+        """Parameter vector p, shape (m,), such that ``regressor(...) @ p`` is the model."""
+
+    @abstractmethod
+    def inertia(self, q) -> np.ndarray:
+        """Mass matrix M(q).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (B, n)
+            Joint angles [rad].
+
+        Returns
+        -------
+        ndarray, shape (n, n) or (B, n, n)
+        """
+
+    @abstractmethod
+    def coriolis(self, q, qd) -> np.ndarray:
+        """Coriolis/centrifugal matrix C(q, q') in Christoffel form.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (n,) or (B, n)
+            Joint angles [rad] and rates [rad/s].
+
+        Returns
+        -------
+        ndarray, shape (n, n) or (B, n, n)
+        """
+
+    @abstractmethod
+    def gravload(self, q) -> np.ndarray:
+        """Gravity torque g(q).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (B, n)
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n)
+        """
+
+    @abstractmethod
+    def accel(self, q, qd, tau) -> np.ndarray:
+        """Forward dynamics ``q'' = M(q)^-1 (tau - C(q, q') q' - g(q))``.
+
+        Parameters
+        ----------
+        q, qd, tau : array_like, shape (n,) or (B, n)
+            Joint angles [rad], rates [rad/s] and torques [N m].
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n)
+            Joint accelerations [rad/s^2].
+        """
+
+    @abstractmethod
+    def regressor(self, q, qd, v, vd) -> np.ndarray:
+        """Regressor H(q, q', v, v') of eq. (4).
+
+        Parameters
+        ----------
+        q, qd, v, vd : array_like, shape (n,) or (B, n)
+
+        Returns
+        -------
+        ndarray, shape (n, m) or (B, n, m)
+            ``H @ parameters == inertia(q) @ vd + coriolis(q, qd) @ v + gravload(q)``.
+        """
+
+    @abstractmethod
+    def energy(self, q, qd):
+        """Total mechanical energy, kinetic plus potential.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (n,) or (B, n)
+
+        Returns
+        -------
+        float or ndarray, shape (B,)
+            Energy [J].
+        """
+
+    @abstractmethod
+    def with_payload(self, payload: float) -> "Manipulator":
+        """Return the same arm carrying a tip payload of mass ``payload`` [kg]."""
+
+    def inverse_dynamics(self, q, qd, v, vd) -> np.ndarray:
+        """``M(q) vd + C(q, qd) v + g(q)``, the left-hand side of eq. (4).
+
+        Parameters
+        ----------
+        q, qd, v, vd : array_like, shape (n,) or (B, n)
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n)
+            Joint torques [N m].
+        """
+        q = as_joint_array(q, "q", self.n)
+        v = as_joint_array(v, "v", self.n)
+        vd = as_joint_array(vd, "vd", self.n)
+        m = self.inertia(q)
+        c = self.coriolis(q, qd)
+        return (
+            np.einsum("...ij,...j->...i", m, vd)
+            + np.einsum("...ij,...j->...i", c, v)
+            + self.gravload(q)
+        )
