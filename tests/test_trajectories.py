@@ -3,8 +3,8 @@
 Provenance of the reference values: forward kinematics of the arm (paper.md section 5) must
 reproduce the circle (closed form, paper.md section 7 exp. 6); the analytic rates are checked
 against an independent route, central finite differences of q_d (step h = 1e-5 s, truncation
-error O(h^2 |q'''|) ~ 1e-10, rounding O(eps |q| / h) ~ 1e-11; tolerance 1e-7 relative to the
-largest rate).
+error O(h^2 |q'''|) ~ 1e-10, rounding O(eps |q| / h) ~ 1e-11; tolerance 1e-7 relative to
+1 + the largest rate for the paper's arm, 1e-6 for the random circles of the Hypothesis test).
 """
 
 from __future__ import annotations
@@ -57,6 +57,13 @@ def test_fk_of_ik_reproduces_circle(elbow, t_blend):
     err = np.max(np.abs(two_link_fk(ref.evaluate(t)[0], L1, L2) - circle_xy(ref, t)))
     assert err < 1e-12
     assert np.max(ref.contour_error(ref.desired_tip(t))) < 1e-12
+
+
+def test_fk_agrees_with_plant_forward_kinematics():
+    from tvsmc.plants import TwoLinkArm
+
+    q = np.random.default_rng(1).uniform(-np.pi, np.pi, (50, 2))
+    np.testing.assert_allclose(two_link_fk(q, L1, L2), TwoLinkArm().forward_kinematics(q), atol=1e-15)
 
 
 @pytest.mark.parametrize("elbow", ["down", "up"])
