@@ -4,7 +4,12 @@ Implements, and goes beyond, Lu, Chiu and Chen, "Time-varying sliding-mode contr
 finite-time convergence", Electrical Engineering 92 (2010) 257-268.
 """
 
+from .control import SlidingModeController
 from .forcing import ExponentialForcing, ForcingFunction, TimeVaryingForcing, ZeroForcing
+from .plants import Manipulator, TwoLinkArm
+from .sim import (BatchResult, Experiment, Hardware, SimulationConfig, SimulationResult, simulate,
+                  simulate_batch)
+from .trajectories import CircleReference, Reference, StepReference, TrajectoryReference
 
 __version__ = "0.1.0"
 
@@ -13,4 +18,18 @@ __all__ = [
     "ZeroForcing",
     "ExponentialForcing",
     "TimeVaryingForcing",
+    "Manipulator",
+    "TwoLinkArm",
+    "SlidingModeController",
+    "Reference",
+    "StepReference",
+    "CircleReference",
+    "TrajectoryReference",
+    "Hardware",
+    "SimulationConfig",
+    "Experiment",
+    "SimulationResult",
+    "BatchResult",
+    "simulate",
+    "simulate_batch",
 ]

@@ -1,0 +1,7 @@
+"""The hardware-faithful discrete-time closed-loop simulator."""
+
+from .hardware import Hardware
+from .result import SimulationResult
+from .simulate import BatchResult, Experiment, SimulationConfig, simulate, simulate_batch
+
+__all__ = ["Hardware", "SimulationConfig", "Experiment", "SimulationResult", "BatchResult", "simulate", "simulate_batch"]

@@ -1,0 +1,260 @@
+"""Run the closed loop: one experiment (:func:`simulate`) or many (:func:`simulate_batch`)."""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .._validation import as_float_array, require
+from ..control.gsmc import SlidingModeController, _check_mass_matrix
+from ..plants.base import Manipulator
+from ..plants.two_link import TwoLinkArm
+from ..trajectories import Reference
+from .hardware import Hardware
+from .kernel import STATUS, run_closed_loop
+from .result import SimulationResult, result_metrics
+
+__all__ = ["SimulationConfig", "Experiment", "BatchResult", "simulate", "simulate_batch"]
+
+PAPER_TS = 0.08192e-3  # the paper's control period [s] (about 12.2 kHz)
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationConfig:
+    """Time settings and initial state of a run.
+
+    Parameters
+    ----------
+    T : float
+        Horizon [s] (default 1). The run has ceil(T / Ts) + 1 control periods, so the record
+        covers [0, T].
+    Ts : float
+        Control period [s] (default 0.08192 ms, the paper's 12.2 kHz).
+    substeps : int
+        RK4 sub-steps per control period (default 1).
+    q0, qd0 : ndarray, shape (n,)
+        Initial state (default at rest, hanging down: (-pi/2, 0)).
+    state_bound : float
+        A run whose |q| or |qd| exceeds this stops as diverged (default 1e3).
+    record_every : int
+        Keep every k-th period in the result (default 1).
+    """
+
+    T: float = 1.0
+    Ts: float = PAPER_TS
+    substeps: int = 1
+    q0: np.ndarray = field(default_factory=lambda: np.array([-math.pi / 2, 0.0]))
+    qd0: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    state_bound: float = 1e3
+    record_every: int = 1
+
+    def __post_init__(self) -> None:
+        o = "SimulationConfig"
+        for name in ("T", "Ts", "state_bound"):
+            val = float(as_float_array(o, name, getattr(self, name)))
+            require(val > 0, o, name, val, "be > 0")
+            object.__setattr__(self, name, val)
+        for name in ("substeps", "record_every"):
+            val = getattr(self, name)
+            if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < 1:
+                raise ValueError(f"{o}: {name} = {val!r} is invalid: must be an integer >= 1")
+        q0 = as_float_array(o, "q0", self.q0)
+        qd0 = as_float_array(o, "qd0", self.qd0)
+        if q0.ndim != 1 or qd0.shape != q0.shape:
+            raise ValueError(f"{o}: q0 and qd0 must have the same shape (n,), got {q0.shape} and {qd0.shape}")
+        object.__setattr__(self, "q0", q0)
+        object.__setattr__(self, "qd0", qd0)
+        require(self.Ts < self.T, o, "Ts", self.Ts, f"be < T = {self.T}")
+
+    @property
+    def n_periods(self) -> int:
+        return int(math.ceil(self.T / self.Ts - 1e-9)) + 1
+
+    @property
+    def n_records(self) -> int:
+        return (self.n_periods + self.record_every - 1) // self.record_every
+
+
+@dataclass(frozen=True, slots=True)
+class Experiment:
+    """Everything one closed-loop run needs.
+
+    Parameters
+    ----------
+    plant : Manipulator
+        The true arm (e.g. ``TwoLinkArm(payload=0.3)``).
+    controller : SlidingModeController
+        Carries its own model (e.g. payload 0.2).
+    reference : Reference
+        Desired joint motion.
+    hardware : Hardware
+        Measurement, actuation, friction (default: the paper's hardware).
+    config : SimulationConfig
+    external_torque : callable, optional
+        ``external_torque(t)`` for an array t of shape (N,), returning (N, n) [N m]; sampled
+        at the control instants and held over each period.
+    label : str
+    """
+
+    plant: Manipulator
+    controller: SlidingModeController
+    reference: Reference
+    hardware: Hardware = field(default_factory=Hardware)
+    config: SimulationConfig = field(default_factory=SimulationConfig)
+    external_torque: Callable | None = None
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        o = "Experiment"
+        if not isinstance(self.plant, TwoLinkArm):
+            raise ValueError(f"{o}: plant is a {type(self.plant).__name__}; the compiled simulator supports TwoLinkArm")
+        _check_mass_matrix(o, self.plant)
+        if not isinstance(self.controller, SlidingModeController):
+            raise ValueError(f"{o}: controller = {self.controller!r} is invalid: must be a SlidingModeController")
+        if not isinstance(self.reference, Reference):
+            raise ValueError(f"{o}: reference = {self.reference!r} is invalid: must be a tvsmc.trajectories.Reference")
+        n = self.plant.n
+        for name, val in (("controller", self.controller.n), ("reference", self.reference.n),
+                          ("hardware", self.hardware.n), ("config.q0", self.config.q0.size)):
+            if val != n:
+                raise ValueError(f"{o}: {name} has {val} joints but the plant has {n}")
+
+
+def _prepare(ex: Experiment):
+    cfg = ex.config
+    N = cfg.n_periods
+    t = np.arange(N) * cfg.Ts
+    q_d, qd_d, qdd_d = (np.ascontiguousarray(a, dtype=float) for a in ex.reference.sample(t))
+    for name, arr in (("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d)):
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"Experiment: the reference's {name} is not finite everywhere")
+    if ex.external_torque is None:
+        ext = np.zeros((N, ex.plant.n))
+    else:
+        ext = np.ascontiguousarray(np.asarray(ex.external_torque(t), dtype=float))
+        if ext.shape != (N, ex.plant.n) or not np.all(np.isfinite(ext)):
+            raise ValueError(f"Experiment: external_torque(t) must return finite values of shape ({N}, {ex.plant.n}), got {ext.shape}")
+    return q_d, qd_d, qdd_d, ext
+
+
+def _run(ex: Experiment, record_every: int):
+    cfg = ex.config
+    n = ex.plant.n
+    q_d, qd_d, qdd_d, ext = _prepare(ex)
+    N = q_d.shape[0]
+    R = (N + record_every - 1) // record_every
+    rec = dict(t=np.empty(R), q=np.empty((R, n)), qd=np.empty((R, n)), q_meas=np.empty((R, n)),
+               qd_meas=np.empty((R, n)), u_cmd=np.empty((R, n)), u=np.empty((R, n)), diag=np.empty((R, 3, n)))
+    code, step = run_closed_loop(cfg.Ts, cfg.substeps, cfg.q0, cfg.qd0, q_d, qd_d, qdd_d, ext, ex.controller.packed,
+                                 ex.plant.parameters, ex.plant.consts, ex.hardware.packed(), cfg.state_bound,
+                                 record_every, rec["t"], rec["q"], rec["qd"], rec["q_meas"], rec["qd_meas"],
+                                 rec["u_cmd"], rec["u"], rec["diag"])
+    if code == 0:
+        status, keep = "ok", R
+    else:
+        status = f"{STATUS[code]} at step {step} (t = {step * cfg.Ts:.6g} s)"
+        keep = step // record_every + 1
+    sl = slice(0, keep)
+    qd_ref = q_d[::record_every][sl]
+    out = {k: v[sl] for k, v in rec.items()}
+    return status, out, qd_ref
+
+
+def _config_dict(ex: Experiment) -> dict:
+    return {"label": ex.label, "plant": ex.plant, "controller": ex.controller, "reference": ex.reference,
+            "hardware": ex.hardware, "config": ex.config}
+
+
+def simulate(ex: Experiment) -> SimulationResult:
+    """Run one experiment and return its full :class:`SimulationResult`.
+
+    A diverging run (non-finite torque, state beyond ``config.state_bound``) stops there:
+    ``status`` names the step and the time and the arrays end at that step.
+    """
+    status, rec, q_d = _run(ex, ex.config.record_every)
+    diag = rec["diag"]
+    return SimulationResult(t=rec["t"], q=rec["q"], qd=rec["qd"], q_meas=rec["q_meas"], qd_meas=rec["qd_meas"],
+                            q_d=q_d, e=rec["q"] - q_d, u_cmd=rec["u_cmd"], u=rec["u"], s=diag[:, 0], sigma=diag[:, 1],
+                            f=diag[:, 2], status=status, config=_config_dict(ex))
+
+
+@dataclass(frozen=True, slots=True)
+class BatchResult:
+    """One member of a batch: its label, status, metrics and (optionally) a decimated result."""
+
+    label: str
+    status: str
+    metrics: dict[str, np.ndarray] | None
+    result: SimulationResult | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+def _member(ex: Experiment, keep: str, record_every: int, T: float) -> BatchResult:
+    try:
+        if keep == "metrics":
+            status, rec, q_d = _run(ex, 1)
+            e = rec["q"] - q_d
+            mets = result_metrics(rec["t"], e, rec["u"], rec["diag"][:, 1], T) if status == "ok" else None
+            return BatchResult(ex.label, status, mets)
+        res = simulate(Experiment(ex.plant, ex.controller, ex.reference, ex.hardware,
+                                  _with_record_every(ex.config, record_every), ex.external_torque, ex.label))
+        full = res if record_every == 1 else None
+        mets = res.metrics(T) if res.ok and full is not None else None
+        if res.ok and mets is None:
+            status, rec, q_d = _run(ex, 1)
+            mets = result_metrics(rec["t"], rec["q"] - q_d, rec["u"], rec["diag"][:, 1], T)
+        return BatchResult(ex.label, res.status, mets, res)
+    except Exception as exc:  # a failed member must not lose the others' results
+        return BatchResult(ex.label, f"error: {type(exc).__name__}: {exc}", None)
+
+
+def _with_record_every(cfg: SimulationConfig, k: int) -> SimulationConfig:
+    return SimulationConfig(cfg.T, cfg.Ts, cfg.substeps, cfg.q0, cfg.qd0, cfg.state_bound, k)
+
+
+def simulate_batch(experiments: Sequence[Experiment], workers: int | None = None, keep: str = "metrics",
+                   record_every: int = 100, T: float = 1.0, progress: Callable[[int], None] | None = None) -> list[BatchResult]:
+    """Run many experiments on all cores; results in input order.
+
+    Parameters
+    ----------
+    experiments : sequence of Experiment
+    workers : int, optional
+        Threads (the compiled loop releases the GIL); default ``os.cpu_count()``.
+    keep : {"metrics", "trajectories"}
+        ``"metrics"`` (default) keeps only per-joint metrics, so memory stays flat as the batch
+        grows; ``"trajectories"`` also keeps each run decimated by ``record_every``.
+    T : float
+        Horizon of IAE and ITAE.
+    progress : callable, optional
+        Called with 1 after each member finishes.
+
+    A member that fails (bad input, divergence) gets its status and no metrics; the others
+    are unaffected.
+    """
+    if keep not in ("metrics", "trajectories"):
+        raise ValueError(f"simulate_batch: keep = {keep!r} is invalid: must be 'metrics' or 'trajectories'")
+    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
+        raise ValueError(f"simulate_batch: record_every = {record_every!r} is invalid: must be an integer >= 1")
+    workers = os.cpu_count() or 1 if workers is None else workers
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ValueError(f"simulate_batch: workers = {workers!r} is invalid: must be an integer >= 1")
+
+    def job(ex):
+        r = _member(ex, keep, record_every, T)
+        if progress is not None:
+            progress(1)
+        return r
+
+    if workers == 1:
+        return [job(ex) for ex in experiments]
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(job, experiments))
