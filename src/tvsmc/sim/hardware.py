@@ -13,7 +13,9 @@ Models (all per joint):
 * **Tachometer** (``velocity="tachometer"``, the default): a timer measures the interval
   between successive encoder edges; the time of an edge within a plant sub-step is found by
   linear interpolation of q and rounded to the timer clock (``tach_clock_hz``; 0 = exact).
-  The reported speed is delta / (last interval) with the direction of the last edge. While no
+  The reported speed is delta / (last interval) with the direction of the last edge; an edge
+  that reverses the direction restarts the timing (the rate passed through zero), and the
+  reading is 0 until the next edge in the same direction. While no
   new edge arrives, the speed cannot exceed delta / (time since the last edge), so the report
   is the smaller of the two; after ``tach_timeout`` without an edge it is 0.
 * ``velocity="difference"``: (q_meas[k] - q_meas[k-1]) / Ts (quantum delta / Ts, very noisy).
@@ -198,11 +200,15 @@ def tach_edges(qa, qb, ta, tb, q_zero, delta, clock, tach, i):
         te = ta + frac * (tb - ta)
         if clock > 0.0:
             te = math.floor(te / clock) * clock
-        if tach[4, i] > 0.0:
+        if direction != tach[3, i] and tach[3, i] != 0.0:
+            # reversal: the new edge is the one just crossed the other way, so the interval
+            # says nothing about speed (the rate passed through zero); start timing afresh
+            tach[4, i] = 1.0
+        else:
             tach[2, i] = te - tach[1, i]
+            tach[4, i] += 1.0
         tach[1, i] = te
         tach[3, i] = direction
-        tach[4, i] += 1.0
     tach[0, i] = cb
 
 

@@ -1,0 +1,218 @@
+"""The closed loop: controller, hardware models, RK4 plant, results and batches.
+
+Reference routes and values:
+* ideal closed loop (model = plant, exact measurements, no friction, limits or DAC) against
+  the closed-form ideal error of tvsmc.forcing (the sliding motion s = 0, eq. (2));
+* the simulator's RK4 against scipy.integrate.solve_ivp (DOP853, rtol 1e-12) of
+  TwoLinkArm.accel, error against sub-step size fitted on a log-log scale (order 4);
+* energy of the unforced frictionless arm (TwoLinkArm.energy) conserved by RK4;
+* SlidingModeController.step driven with the recorded measurements reproduces the
+  simulator's recorded torque commands (one equation, two callers).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy import integrate
+
+from tvsmc import (ExponentialForcing, Experiment, Hardware, SimulationConfig, SlidingModeController, StepReference,
+                   TimeVaryingForcing, TwoLinkArm, simulate, simulate_batch)
+from tvsmc.sim.kernel import rk4_integrate
+
+Q0 = np.array([-math.pi / 2, 0.0])
+TARGET = Q0 + 1.0  # the paper's step: q_d1 = q1(0) + 1, q_d2 = 1
+
+
+def step_experiment(forcing="time_varying", payload=0.2, model_payload=0.2, hardware=None, T=1.0, **ctl):
+    ctl.setdefault("tf", 0.8)
+    ctl.setdefault("tn", 0.4)
+    return Experiment(TwoLinkArm(payload=payload), SlidingModeController(TwoLinkArm(payload=model_payload), forcing, **ctl),
+                      StepReference(TARGET), hardware if hardware is not None else Hardware(), SimulationConfig(T=T),
+                      label=f"{forcing} {payload}")
+
+
+@pytest.mark.parametrize("forcing,cls", [("exponential", ExponentialForcing), ("time_varying", TimeVaryingForcing)])
+def test_ideal_closed_loop_follows_closed_form(forcing, cls):
+    res = simulate(step_experiment(forcing, hardware=Hardware.ideal()))
+    assert res.ok
+    e0 = Q0 - TARGET
+    kw = dict(tf=0.8, tn=0.4) if forcing == "time_varying" else {}
+    ideal = cls(c=np.full(2, 10.0), e0=e0, de0=np.zeros(2), **kw).error(res.t)
+    err = np.max(np.abs(res.e - ideal))
+    assert err < 1e-3
+    # sigma is not exactly 0: the torque is held over each period (ZOH), so the motion leaves
+    # the surface by about Ts * |e''| between samples, and the feedback pulls it back
+    assert np.max(np.abs(res.sigma)) < 5e-3
+
+
+@pytest.mark.parametrize("forcing", ["exponential", "time_varying"])
+def test_no_reaching_phase_with_paper_hardware(forcing):
+    res = simulate(step_experiment(forcing))
+    assert res.ok
+    assert np.all(res.sigma[0] == 0.0)
+    assert np.max(np.abs(res.sigma)) < 0.5  # stays inside the boundary layer phi = 1
+
+
+def test_conventional_smc_has_reaching_phase():
+    res = simulate(step_experiment("none"))
+    np.testing.assert_allclose(np.abs(res.sigma[0]), 10.0, rtol=1e-12)  # s(0) = c e0 = 10 * (-1)
+
+
+def test_tvsmc_iae_robust_to_payload():
+    """IAE with true payload 0.1 or 0.3 kg within 5 % of the matched case (0.2 kg, the model's)."""
+    iaes = np.array([simulate(step_experiment(payload=p)).metrics()["iae"] for p in (0.1, 0.2, 0.3)])
+    deviation = np.abs(iaes - iaes[1]) / iaes[1]
+    assert np.all(deviation < 0.05), deviation
+
+
+def test_controller_step_reproduces_simulator():
+    ex = step_experiment("time_varying", T=0.05)
+    res = simulate(ex)
+    ctl = ex.controller
+    ref = (TARGET, np.zeros(2), np.zeros(2))
+    state = ctl.init(0.0, res.q_meas[0], res.qd_meas[0], ref)
+    for k in range(res.t.size):
+        u, state, diag = ctl.step(res.t[k], res.q_meas[k], res.qd_meas[k], ref, state)
+        np.testing.assert_allclose(u, res.u_cmd[k], rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(diag[1], res.sigma[k], rtol=1e-13, atol=1e-15)
+
+
+def test_measurement_and_actuator_models():
+    hw = Hardware()
+    res = simulate(step_experiment(hardware=hw))
+    delta = 2 * math.pi / 8192
+    assert np.max(np.abs(res.q_meas - res.q)) <= delta / 2 + 1e-12
+    # q_meas on the encoder grid around q(0)
+    counts = (res.q_meas - Q0) / delta
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
+    # DAC: applied torque on the 12-bit grid of each joint's range, within the limits
+    lim = hw.torque_limit
+    codes = res.u / (lim / 2048)
+    np.testing.assert_allclose(codes, np.round(codes), atol=1e-6)
+    assert np.all(np.abs(res.u) <= lim)
+    assert np.max(np.abs(res.u - np.clip(res.u_cmd, -lim, lim)) / (lim / 2048)) <= 0.5 + 1e-9
+    # tachometer: within 5 % of the true rate when moving fast (> 1 rad/s)
+    fast = np.abs(res.qd) > 1.0
+    rel = np.abs(res.qd_meas[fast] - res.qd[fast]) / np.abs(res.qd[fast])
+    assert fast.sum() > 1000 and np.median(rel) < 0.01 and np.max(rel) < 0.05
+
+
+def test_velocity_modes_and_limits_are_used():
+    ideal_v = simulate(step_experiment(hardware=Hardware(velocity="ideal")))
+    np.testing.assert_array_equal(ideal_v.qd_meas, ideal_v.qd)
+    diff = simulate(step_experiment(hardware=Hardware(velocity="difference")))
+    delta = 2 * math.pi / 8192
+    steps = diff.qd_meas * diff.config["config"].Ts / delta
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)
+    tight = simulate(step_experiment("exponential", hardware=Hardware(torque_limit=np.array([1.0, 0.3]))))
+    assert np.max(np.abs(tight.u[:, 0])) <= 1.0 and np.max(np.abs(tight.u[:, 1])) <= 0.3
+    assert np.max(np.abs(tight.u_cmd[:, 0])) > 1.0
+
+
+def _ref_solution(arm, q0, qd0, u, T):
+    def rhs(t, x):
+        return np.concatenate([x[2:], arm.accel(x[:2], x[2:], u)])
+
+    sol = integrate.solve_ivp(rhs, (0, T), np.concatenate([q0, qd0]), method="DOP853", rtol=1e-13, atol=1e-14)
+    return sol.y[:, -1]
+
+
+def test_rk4_convergence_order():
+    arm = TwoLinkArm(payload=0.2)
+    hw = Hardware.ideal().packed()
+    q0, qd0, u = np.array([-1.2, 0.4]), np.array([1.0, -2.0]), np.array([0.3, -0.05])
+    T = 0.2
+    ref = _ref_solution(arm, q0, qd0, u, T)
+    hs, errs = [], []
+    for steps in (25, 50, 100, 200):
+        q, qd = rk4_integrate(q0, qd0, u, T / steps, steps, arm.parameters, arm.consts, hw)
+        hs.append(T / steps)
+        errs.append(np.max(np.abs(np.concatenate([q, qd]) - ref)))
+    slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+    assert 3.8 < slope < 4.2, (slope, errs)
+
+
+def test_rk4_conserves_energy_of_unforced_arm():
+    arm = TwoLinkArm(payload=0.3)
+    hw = Hardware.ideal().packed()
+    q0, qd0 = np.array([0.3, 1.0]), np.array([0.0, 0.0])
+    E0 = arm.energy(q0, qd0)
+    Ts = 0.08192e-3
+    q, qd = rk4_integrate(q0, qd0, np.zeros(2), Ts, 12207, arm.parameters, arm.consts, hw)
+    assert abs(arm.energy(q, qd) - E0) <= 1e-9 * abs(E0)
+
+
+def test_batch_equals_looped_and_keeps_failures_apart():
+    exs = [step_experiment(f, payload=p, T=0.3) for f in ("exponential", "time_varying") for p in (0.1, 0.3)]
+    bad = step_experiment("time_varying", T=0.3, K=1e5, hardware=Hardware.ideal())
+    batch = simulate_batch([*exs[:2], bad, *exs[2:]], workers=2, T=0.3)
+    assert [b.label for b in batch] == [exs[0].label, exs[1].label, bad.label, exs[2].label, exs[3].label]
+    assert not batch[2].ok and batch[2].metrics is None and "step" in batch[2].status
+    good = [batch[0], batch[1], batch[3], batch[4]]
+    for ex, b in zip(exs, good):
+        assert b.ok
+        ref = simulate(ex).metrics(T=0.3)
+        for k in ref:
+            np.testing.assert_array_equal(b.metrics[k], ref[k])
+    traj = simulate_batch(exs[:1], workers=1, keep="trajectories", record_every=10, T=0.3)[0]
+    full = simulate(exs[0])
+    np.testing.assert_array_equal(traj.result.q, full.q[::10])
+    for k, v in traj.metrics.items():
+        np.testing.assert_array_equal(v, full.metrics(T=0.3)[k])
+
+
+def test_divergence_stops_with_status_not_nan():
+    res = simulate(step_experiment("time_varying", K=1e5, hardware=Hardware.ideal()))
+    assert not res.ok
+    assert "state bound exceeded at step" in res.status and "t = " in res.status
+    for arr in (res.q, res.qd, res.u, res.sigma):
+        assert np.all(np.isfinite(arr))
+    assert res.t.size < 12209
+
+
+@pytest.mark.parametrize("make,needle", [
+    (lambda: SimulationConfig(Ts=0.0), "Ts"),
+    (lambda: SimulationConfig(Ts=-1e-4), "Ts"),
+    (lambda: SimulationConfig(substeps=0), "substeps"),
+    (lambda: SimulationConfig(T=float("nan")), "T"),
+    (lambda: TwoLinkArm(m1=-0.1), "m1"),
+    (lambda: TwoLinkArm(payload=-0.1), "payload"),
+    (lambda: Hardware(torque_limit=np.array([0.0, 1.0])), "torque_limit"),
+    (lambda: Hardware(torque_limit=np.array([-1.0, 1.0])), "torque_limit"),
+    (lambda: Hardware(velocity="magic"), "velocity"),
+    (lambda: SlidingModeController(TwoLinkArm(), K=np.array([np.inf, 1.0])), "K"),
+    (lambda: SlidingModeController(TwoLinkArm(), c=np.nan), "c"),
+    (lambda: SlidingModeController(TwoLinkArm(), c=-1.0), "c"),
+    (lambda: SlidingModeController(TwoLinkArm(), tf=0.8, tn=0.9), "tn"),
+    (lambda: SlidingModeController(TwoLinkArm(), forcing="fast"), "forcing"),
+    (lambda: SlidingModeController(TwoLinkArm(), P={"mass": 1.0}), "P"),
+    (lambda: SlidingModeController(TwoLinkArm(), phi=-1.0), "phi"),
+])
+def test_bad_input_names_field(make, needle):
+    with pytest.raises(ValueError, match=needle):
+        make()
+
+
+def test_non_finite_state_and_mismatch_rejected():
+    with pytest.raises(ValueError, match="q0"):
+        SimulationConfig(q0=np.array([np.nan, 0.0]))
+    with pytest.raises(ValueError, match="joints"):
+        Experiment(TwoLinkArm(), SlidingModeController(TwoLinkArm()), StepReference([0.0, 1.0, 2.0]))
+    ctl = SlidingModeController(TwoLinkArm())
+    with pytest.raises(ValueError, match="q_meas"):
+        ctl.init(0.0, np.array([np.nan, 0.0]), np.zeros(2), (np.zeros(2), np.zeros(2), np.zeros(2)))
+
+
+@given(st.lists(st.floats(-3, 3), min_size=2, max_size=2), st.lists(st.floats(-3, 3), min_size=2, max_size=2),
+       st.lists(st.floats(-5, 5), min_size=2, max_size=2), st.sampled_from(["exponential", "time_varying"]),
+       st.floats(0.1, 2.0), st.floats(0.05, 0.95))
+def test_sigma_starts_at_zero_for_any_start(q, qd_target, qd, forcing, tf, r):
+    ctl = SlidingModeController(TwoLinkArm(), forcing, tf=tf, tn=r * tf)
+    ref = (np.array(qd_target), np.array([0.5, -0.2]), np.array([1.0, 2.0]))
+    state = ctl.init(0.0, np.array(q), np.array(qd), ref)
+    u, state, diag = ctl.step(0.0, np.array(q), np.array(qd), ref, state)
+    assert np.all(np.abs(diag[1]) <= 1e-12 * (1 + np.abs(np.array(qd)) + 10 * np.abs(np.array(q) - ref[0])))
+    assert np.all(np.isfinite(u))
