@@ -61,6 +61,8 @@ def test_alpha_against_numerical_root(c, e0, de0, tf, tn):
     fn = TimeVaryingForcing(c=c, e0=e0, de0=de0, tf=tf, tn=tn)
     k = de0 + c * e0
     span = 10 * (abs(k) + 1)
+    while np.sign(_e_tf_free_alpha(c, e0, de0, tn, tf, -span)) == np.sign(_e_tf_free_alpha(c, e0, de0, tn, tf, span)):
+        span *= 10
     root = optimize.brentq(lambda a: _e_tf_free_alpha(c, e0, de0, tn, tf, a), -span, span, xtol=1e-15, rtol=1e-15, maxiter=500)
     assert float(fn.alpha) == pytest.approx(root, rel=1e-10, abs=1e-12)
 
