@@ -216,3 +216,37 @@ def test_sigma_starts_at_zero_for_any_start(q, qd_target, qd, forcing, tf, r):
     u, state, diag = ctl.step(0.0, np.array(q), np.array(qd), ref, state)
     assert np.all(np.abs(diag[1]) <= 1e-12 * (1 + np.abs(np.array(qd)) + 10 * np.abs(np.array(q) - ref[0])))
     assert np.all(np.isfinite(u))
+
+
+def test_model_with_indefinite_mass_matrix_rejected():
+    from tvsmc.control.gsmc import _check_mass_matrix
+    from tvsmc.plants.base import Manipulator
+
+    class Broken(Manipulator):
+        n = 2
+        parameter_names = ("a",)
+        parameters = np.ones(1)
+
+        def inertia(self, q):
+            return np.array([[1.0, 2.0], [2.0, 1.0]])  # eigenvalues 3 and -1
+
+        def coriolis(self, q, qd):
+            return np.zeros((2, 2))
+
+        def gravload(self, q):
+            return np.zeros(2)
+
+        def accel(self, q, qd, tau):
+            return np.zeros(2)
+
+        def regressor(self, q, qd, v, vd):
+            return np.zeros((2, 1))
+
+        def energy(self, q, qd):
+            return 0.0
+
+        def with_payload(self, payload):
+            return self
+
+    with pytest.raises(ValueError, match="not positive definite"):
+        _check_mass_matrix("SlidingModeController", Broken())

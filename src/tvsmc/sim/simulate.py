@@ -244,7 +244,7 @@ def simulate_batch(experiments: Sequence[Experiment], workers: int | None = None
         raise ValueError(f"simulate_batch: keep = {keep!r} is invalid: must be 'metrics' or 'trajectories'")
     if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
         raise ValueError(f"simulate_batch: record_every = {record_every!r} is invalid: must be an integer >= 1")
-    workers = os.cpu_count() or 1 if workers is None else workers
+    workers = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ValueError(f"simulate_batch: workers = {workers!r} is invalid: must be an integer >= 1")
 
