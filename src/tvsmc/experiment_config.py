@@ -447,36 +447,36 @@ def _wrap(path: str, build):
         raise _Err(f"{path}: {exc}") from None
 
 
-def _build_closed_loop(p: str, s: dict) -> tuple:
+def _build_closed_loop(kp, s: dict) -> tuple:
     sim, ctl, ref = s["simulation"], s["controller"], s["reference"]
-    cfg = _wrap(p + "simulation", lambda: SimulationConfig(sim["T"], sim["Ts"], sim["substeps"], _joint_array(sim["q0"]),
+    cfg = _wrap(kp("simulation"), lambda: SimulationConfig(sim["T"], sim["Ts"], sim["substeps"], _joint_array(sim["q0"]),
                                                           _joint_array(sim["qd0"]), sim["state_bound"], 1))
     if s["metrics"]["T"] > cfg.T + 1e-12:
-        raise _bad(p + "metrics.T", s["metrics"]["T"], f"be <= simulation.T = {cfg.T:g} [s]")
-    plant = _wrap(p + "plant", lambda: TwoLinkArm(**s["plant"]))
-    model = _wrap(p + "controller.model_payload", lambda: plant.with_payload(ctl["model_payload"]))
+        raise _bad(kp("metrics", "T"), s["metrics"]["T"], f"be <= simulation.T = {cfg.T:g} [s]")
+    plant = _wrap(kp("plant"), lambda: TwoLinkArm(**s["plant"]))
+    model = _wrap(kp("controller", "model_payload"), lambda: plant.with_payload(ctl["model_payload"]))
     tf = _joint_array(ctl["tf"])
     tn = tf * ctl["tn_ratio"] if ctl["tn"] is None else _joint_array(ctl["tn"])
     if ctl["forcing"] == "time_varying" and np.any(tn >= tf):
-        raise _bad(p + "controller.tn", _scalar_or_list(tn), f"satisfy 0 < tn < tf (controller.tf = {_show(_scalar_or_list(tf))}) [s]")
+        raise _bad(kp("controller", "tn", "tf", "tn_ratio"), _scalar_or_list(tn), f"satisfy 0 < tn < tf (controller.tf = {_show(_scalar_or_list(tf))}) [s]")
     names = model.parameter_names
     for name in ctl["P"]:
         if name not in names:
-            raise _Err(f"{p}controller.P.{name} is not a parameter of the model; allowed: {', '.join(names)}")
-    controller = _wrap(p + "controller", lambda: SlidingModeController(
+            raise _Err(f"{kp('controller', 'P')}.{name} is not a parameter of the model; allowed: {', '.join(names)}")
+    controller = _wrap(kp("controller"), lambda: SlidingModeController(
         model, ctl["forcing"], c=_joint_array(ctl["c"]), K=_joint_array(ctl["K"]), D=_joint_array(ctl["D"]),
         P=dict(ctl["P"]), phi=_joint_array(ctl["phi"]), tf=tf, tn=tn, switching=ctl["switching"]))
     q0 = cfg.q0
     if ref["type"] == "step":
         q_d = q0 + _joint_array(ref["delta"]) if ref.get("q_d") is None else _joint_array(ref["q_d"])
-        reference = _wrap(p + "reference", lambda: StepReference(tuple(q_d)))
+        reference = _wrap(kp("reference"), lambda: StepReference(tuple(q_d)))
     else:
         qs = q0 if ref.get("q_start") is None else _joint_array(ref["q_start"])
-        reference = _wrap(p + "reference", lambda: CircleReference(
+        reference = _wrap(kp("reference"), lambda: CircleReference(
             plant.l1, plant.l2, tuple(ref["center"]), ref["radius"], ref["omega"], ref["elbow"], ref["t_blend"],
             tuple(qs), ref["workspace_margin"]))
     hw = s["hardware"]
-    hardware = _wrap(p + "hardware", lambda: Hardware(
+    hardware = _wrap(kp("hardware"), lambda: Hardware(
         hw["counts_per_rev"], hw["velocity"], hw["tach_clock_hz"], hw["tach_timeout"], hw["dac_bits"],
         None if hw["torque_limit"] is None else _joint_array(hw["torque_limit"]), _joint_array(hw["coulomb"]),
         _joint_array(hw["viscous"]), hw["friction_velocity"], N_JOINTS))
@@ -485,17 +485,38 @@ def _build_closed_loop(p: str, s: dict) -> tuple:
             _scalar_or_list(tf) if timed else None, _scalar_or_list(tn) if timed else None)
 
 
-def _build_ideal(p: str, s: dict):
+def _build_ideal(kp, s: dict):
     d = s["ideal"]
     kind = d["forcing"]
     if kind == "time_varying":
         tn = d["tn_ratio"] * d["tf"] if d["tn"] is None else d["tn"]
         if tn >= d["tf"]:
-            raise _bad(p + "ideal.tn", tn, f"satisfy 0 < tn < tf (ideal.tf = {d['tf']:g}) [s]")
-        fn = _wrap(p + "ideal", lambda: TimeVaryingForcing(d["c"], d["e0"], d["de0"], d["tf"], tn))
+            raise _bad(kp("ideal", "tn", "tf", "tn_ratio"), tn, f"satisfy 0 < tn < tf (ideal.tf = {d['tf']:g}) [s]")
+        fn = _wrap(kp("ideal"), lambda: TimeVaryingForcing(d["c"], d["e0"], d["de0"], d["tf"], tn))
         return fn, d["tf"], tn
     cls = ExponentialForcing if kind == "exponential" else ZeroForcing
-    return _wrap(p + "ideal", lambda: cls(d["c"], d["e0"], d["de0"])), None, None
+    return _wrap(kp("ideal"), lambda: cls(d["c"], d["e0"], d["de0"])), None, None
+
+
+def _key_path(p: str, override: dict):
+    """``kp(sec, key, *also)``: the path of ``sec.key``, with the case prefix ``p`` if the case set
+    ``key`` (or one of ``also``; with no key given: any key of ``sec``), else the shared one."""
+    def kp(sec: str, *keys: str) -> str:
+        mine = override.get(sec, {})
+        hit = any(k in mine for k in keys) if keys else bool(mine)
+        return (p if hit else "") + sec + (f".{keys[0]}" if keys else "")
+    return kp
+
+
+def _one(where: str, sec: str, raw: dict) -> dict:
+    """Validate one section (``where`` is its path prefix, e.g. ``"cases[1].reference."``)."""
+    if sec != "reference":
+        return _section(where, SCHEMA[sec], raw)
+    rtype = raw.get("type", "step")
+    out = _section(where, SCHEMA[sec], raw, _CIRCLE_KEYS if rtype == "circle" else _STEP_KEYS)
+    if rtype == "step" and raw.get("q_d") is not None and "delta" in raw:
+        raise _Err(f"{where}q_d and {where}delta are both given; give one of them")
+    return out
 
 
 def _sections(p: str, kind: str, base_raw: dict, override: dict) -> dict:
@@ -505,18 +526,11 @@ def _sections(p: str, kind: str, base_raw: dict, override: dict) -> dict:
     for sec in names:
         raw = dict(base_raw.get(sec, {}))
         if sec in override:
+            _one(sec + ".", sec, raw)  # an error in the shared section names the shared key
             if not isinstance(override[sec], dict):
                 raise _bad(f"{p}{sec}", override[sec], "be a table")
             raw.update(override[sec])
-        where = (p if sec in override else "") + sec + "."
-        if sec == "reference":
-            rtype = raw.get("type", "step")
-            keys = _CIRCLE_KEYS if rtype == "circle" else _STEP_KEYS
-            out[sec] = _section(where, SCHEMA[sec], raw, keys)
-            if rtype == "step" and raw.get("q_d") is not None and "delta" in raw:
-                raise _Err(f"{where}q_d and {where}delta are both given; give one of them")
-        else:
-            out[sec] = _section(where, SCHEMA[sec], raw)
+        out[sec] = _one((p if sec in override else "") + sec + ".", sec, raw)
     if kind == "ideal" and out["metrics"]["T"] > out["ideal"]["T"] + 1e-12:
         raise _bad("metrics.T", out["metrics"]["T"], f"be <= ideal.T = {out['ideal']['T']:g} [s]")
     return out
@@ -597,12 +611,13 @@ def _parse(data: dict) -> Scenario:
             raise _bad(p + "label", label, "be unique within the scenario")
         labels.add(label)
         s = _sections(p, kind, data, rc)
+        kp = _key_path(p, rc)
         if kind == "closed_loop":
-            plant, ctl, ref, hw, cfg, forcing, tf, tn = _build_closed_loop(p, s)
+            plant, ctl, ref, hw, cfg, forcing, tf, tn = _build_closed_loop(kp, s)
             ex = _wrap(p.rstrip("."), lambda: Experiment(plant, ctl, ref, hw, cfg, None, label))
             cases.append(CaseSpec(label, s, ex, None, forcing, tf, tn, plant.payload))
         else:
-            fn, tf, tn = _build_ideal(p, s)
+            fn, tf, tn = _build_ideal(kp, s)
             cases.append(CaseSpec(label, s, None, fn, s["ideal"]["forcing"], tf, tn, None))
     raw_claims = data.get("claims", [])
     if not isinstance(raw_claims, list) or not all(isinstance(c, dict) for c in raw_claims):
@@ -655,6 +670,17 @@ def load_scenario(path_or_text: str | Path, source: str | None = None) -> Scenar
     return dataclasses.replace(parse_scenario(data, src), source=src)
 
 
+def _toml(value) -> str:
+    """A value as TOML would write it (for the docs)."""
+    if isinstance(value, str):
+        return '"' + value + '"'
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
+    return _show(value)
+
+
 def schema_markdown() -> str:
     """Reference tables of every key (section, key, type, default, unit, meaning) as Markdown."""
     def default(key: Key) -> str:
@@ -662,7 +688,10 @@ def schema_markdown() -> str:
             return "required"
         if key.default is None:
             return "see meaning"
-        return "`" + _show(key.default).replace("|", "\\|") + "`"
+        return "`" + _toml(key.default) + "`"
+
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
 
     out = []
     titles = {"": "Top level"}
@@ -671,7 +700,7 @@ def schema_markdown() -> str:
         out.append("| key | accepts | default | unit | meaning |\n|---|---|---|---|---|")
         for name, key in keys.items():
             acc = key.allowed().removeprefix("be ").split(" [")[0].replace("|", "\\|")
-            out.append(f"| `{(sec + '.') if sec else ''}{name}` | {acc} | {default(key)} | {key.unit or '-'} | {key.doc} |")
+            out.append(f"| `{(sec + '.') if sec else ''}{name}` | {acc} | {default(key)} | {key.unit or '-'} | {cell(key.doc)} |")
         out.append("")
     out.append("### [[claims]]\n")
     out.append("Every claim has `type` (one of " + ", ".join(f"`{t}`" for t in CLAIM_SCHEMA) + ") and an optional "
@@ -680,5 +709,5 @@ def schema_markdown() -> str:
     for ctype, keys in CLAIM_SCHEMA.items():
         for name, key in keys.items():
             acc = key.allowed().removeprefix("be ").split(" [")[0]
-            out.append(f"| `{ctype}` | `{name}` | {acc} | {default(key)} | {key.unit or '-'} | {key.doc} |")
+            out.append(f"| `{ctype}` | `{name}` | {acc} | {default(key)} | {key.unit or '-'} | {cell(key.doc)} |")
     return "\n".join(out) + "\n"

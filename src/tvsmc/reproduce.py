@@ -123,7 +123,8 @@ def _num(x) -> float | None:
 
 
 def _approach(t, e, settle: float, start: float) -> np.ndarray:
-    return mt.settling_time(t, e, fraction=settle) - mt.settling_time(t, e, fraction=start)
+    with np.errstate(invalid="ignore"):  # never settled: inf - inf -> nan -> None
+        return mt.settling_time(t, e, fraction=settle) - mt.settling_time(t, e, fraction=start)
 
 
 def _closed_loop_outcome(case, br, T: float) -> CaseOutcome:
