@@ -41,11 +41,15 @@ def _sampled(owner: str, t, x, T: float | None):
         T = float(as_float_array(owner, "T", T))
         require(T > t[0], owner, "T", T, f"be > t[0] = {t[0]}")
         require(T <= t[-1] + 1e-12 * max(1.0, abs(t[-1])), owner, "T", T, f"be <= t[-1] = {t[-1]} (the signal's end)")
-        keep = t < T
-        xT = np.array([np.interp(T, t, col) for col in x.reshape(t.size, -1).T]).reshape(x.shape[1:])
-        t = np.concatenate([t[keep], [T]])
-        x = np.concatenate([x[keep], xT[None]], axis=0)
+        t, x = _truncate(t, x, T)
     return t, x
+
+
+def _truncate(t, x, T):
+    """Samples on [t[0], T], with x interpolated linearly at T (unchecked)."""
+    keep = t < T
+    xT = np.array([np.interp(T, t, col) for col in x.reshape(t.size, -1).T]).reshape(x.shape[1:])
+    return np.concatenate([t[keep], [T]]), np.concatenate([x[keep], xT[None]], axis=0)
 
 
 def iae(t, x, T: float | None = 1.0) -> np.ndarray:
@@ -62,14 +66,22 @@ def iae(t, x, T: float | None = 1.0) -> np.ndarray:
         signal is interpolated linearly at T.
     """
     t, x = _sampled("iae", t, x, T)
+    return _iae(t, x)
+
+
+def _iae(t, x):
     return integrate.trapezoid(np.abs(x), t, axis=0)
+
+
+def _itae(t, x):
+    w = t.reshape((-1,) + (1,) * (x.ndim - 1))
+    return integrate.trapezoid(w * np.abs(x), t, axis=0)
 
 
 def itae(t, x, T: float | None = 1.0) -> np.ndarray:
     """Integral of time-weighted absolute error over [t[0], T] (trapezoidal rule)."""
     t, x = _sampled("itae", t, x, T)
-    w = t.reshape((-1,) + (1,) * (x.ndim - 1))
-    return integrate.trapezoid(w * np.abs(x), t, axis=0)
+    return _itae(t, x)
 
 
 def _exact(fun: Callable[[float], np.ndarray], T: float, points: Sequence[float], weight: bool) -> np.ndarray:
@@ -142,6 +154,10 @@ def settling_time(t, x, band=None, fraction: float = 0.05, reference=None) -> np
         band = fraction * np.abs(ref)
     band = np.broadcast_to(as_float_array("settling_time", "band", band), x.shape[1:])
     require(band >= 0, "settling_time", "band", band, "be >= 0")
+    return _settling_time(t, x, band)
+
+
+def _settling_time(t, x, band):
     ax = np.abs(x).reshape(t.size, -1)
     bd = band.reshape(-1)
     out = np.empty(ax.shape[1])
@@ -162,11 +178,17 @@ def settling_time(t, x, band=None, fraction: float = 0.05, reference=None) -> np
 
 def peak(x) -> np.ndarray:
     """Peak magnitude max |x| over the first (time) axis."""
-    x = as_float_array("peak", "x", x)
+    return _peak(as_float_array("peak", "x", x))
+
+
+def _peak(x):
     return np.max(np.abs(x), axis=0)
 
 
 def total_variation(x) -> np.ndarray:
     """Total variation sum_k |x[k+1] - x[k]| over the time axis: the chattering index."""
-    x = as_float_array("total_variation", "x", x)
+    return _total_variation(as_float_array("total_variation", "x", x))
+
+
+def _total_variation(x):
     return np.sum(np.abs(np.diff(x, axis=0)), axis=0)

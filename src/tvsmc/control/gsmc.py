@@ -43,7 +43,7 @@ SWITCHING = {"sat": 0, "sign": 1}
 
 # --------------------------------------------------------------------------- packed layout
 # params = [n, m, switching, kind(n), c(n), K(n), D(n), phi(n), tf(n), tn(n), p_hat(m), P(m), consts(3)]
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _offsets(n, m):
     kind = 3
     c = kind + n
@@ -58,7 +58,7 @@ def _offsets(n, m):
     return kind, c, K, D, phi, tf, tn, p_hat, P, consts
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _forcing(kind, t, c, e0, de0, alpha, tn, tf):
     """(f, f') of one joint's forcing function; the closed forms live in tvsmc.forcing."""
     if kind == 2:
@@ -70,7 +70,7 @@ def _forcing(kind, t, c, e0, de0, alpha, tn, tf):
     return r[0], r[1]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def gsmc_init(t0, q, qd, q_d, qd_d, params, state):
     """Fill ``state`` from the error at the start: e0 = q - q_d, de0 = qd - qd_d, alpha (14)."""
     n = q.size
@@ -90,7 +90,7 @@ def gsmc_init(t0, q, qd, q_d, qd_d, params, state):
             state[1 + 4 * n + i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def gsmc_update(t, q, qd, q_d, qd_d, qdd_d, params, state, new_state, u, diag, v, vd, H):
     """One step of the sliding control law (2), (3), (6).
 
@@ -154,7 +154,7 @@ def gsmc_update(t, q, qd, q_d, qd_d, qdd_d, params, state, new_state, u, diag, v
         u[i] = model - params[o_K + i] * sigma - gamma * sw   # (6)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _step_alloc(t, q, qd, q_d, qd_d, qdd_d, params, state):
     n = q.size
     m = int(params[1])

@@ -13,7 +13,7 @@ from .base import ForcingFunction
 __all__ = ["ExponentialForcing", "rea_state"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def rea_state(t, c, e0, de0):
     """(f, f', e, e', e'') of REA-GSMC at time t >= 0 for one joint, (7), (8).
 

@@ -25,7 +25,7 @@ from .base import ForcingFunction
 __all__ = ["TimeVaryingForcing", "tv_alpha", "tv_state"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def tv_alpha(c, e0, de0, tn, tf):
     """alpha of (14): the amplitude that makes e(tf) = 0.
 
@@ -46,7 +46,7 @@ def tv_alpha(c, e0, de0, tn, tf):
     return (L1 * k * (1.0 + E2) - (de0 / c) * Ef) / (L1 + L2 * E2 + L3 * Ef)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def tv_state(t, c, e0, de0, alpha, tn, tf):
     """(f, f', e, e', e'') of TVSMC at time t >= 0 for one joint, equations (10)-(12).
 

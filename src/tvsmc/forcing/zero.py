@@ -14,7 +14,7 @@ from .base import ForcingFunction
 __all__ = ["ZeroForcing", "zero_state"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def zero_state(t, c, e0, de0):
     """(f, f', e, e', e'') of conventional SMC on the sliding surface e' = -c e.
 

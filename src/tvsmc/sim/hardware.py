@@ -145,7 +145,7 @@ class Hardware:
 HW_HEAD = 7  # scalar entries before the per-joint arrays in Hardware.packed()
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def apply_actuator(u_cmd, hw, u_out):
     """Torque limits and DAC quantisation: u_out from the command u_cmd."""
     n = u_cmd.size
@@ -165,7 +165,7 @@ def apply_actuator(u_cmd, hw, u_out):
         u_out[i] = u
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def friction(qd, hw, i):
     """Friction torque on joint i (enters the dynamics as part of d)."""
     n = (hw.size - HW_HEAD) // 3
@@ -174,13 +174,13 @@ def friction(qd, hw, i):
     return -(fc * math.tanh(qd / hw[6]) + fv * qd)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def encoder_count(q, q_zero, delta):
     """Encoder count of angle q (zeroed at q_zero)."""
     return math.floor((q - q_zero) / delta + 0.5)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def tach_edges(qa, qb, ta, tb, q_zero, delta, clock, tach, i):
     """Record encoder edges crossed by joint i between sub-step samples (ta, qa) -> (tb, qb).
 
@@ -212,7 +212,7 @@ def tach_edges(qa, qb, ta, tb, q_zero, delta, clock, tach, i):
     tach[0, i] = cb
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def tach_velocity(t, delta, timeout, tach, i):
     """Tachometer reading of joint i at time t (see module notes).
 

@@ -28,7 +28,7 @@ __all__ = ["run_closed_loop", "rk4_integrate", "STATUS"]
 STATUS = {0: "ok", 1: "non-finite torque", 2: "state bound exceeded", 3: "non-finite state"}
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _deriv(q, qd, u, ext, p, consts, hw, tau, out_qdd):
     n = q.size
     for i in range(n):
@@ -36,7 +36,7 @@ def _deriv(q, qd, u, ext, p, consts, hw, tau, out_qdd):
     two_link_accel(q, qd, tau, p, consts, out_qdd)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _rk4(q, qd, u, ext, h, p, consts, hw, w):
     n = q.size
     k1v, k2v, k3v, k4v, qs, vs, tau = w[0], w[1], w[2], w[3], w[4], w[5], w[6]
@@ -64,7 +64,7 @@ def _rk4(q, qd, u, ext, h, p, consts, hw, w):
         qd[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def rk4_integrate(q0, qd0, u, h, n_steps, p, consts, hw):
     """Integrate the plant under a constant torque u for n_steps RK4 steps of size h.
 
@@ -80,12 +80,13 @@ def rk4_integrate(q0, qd0, u, h, n_steps, p, consts, hw):
     return q, qd
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, ctrl, p_true, consts, hw,
                     state_bound, record_every, rec_t, rec_q, rec_qd, rec_qm, rec_qdm, rec_ucmd, rec_u, rec_diag):
     """Run the closed loop for ``ref_q.shape[0]`` control periods.
 
     Records every ``record_every``-th period into the ``rec_*`` arrays (first axis time).
+    ``ext_tau`` has shape (N, n), or (0, n) for no external torque.
     Returns (status, failed_step): status 0 = ok, 1 = non-finite torque, 2 = |q| or |qd|
     beyond ``state_bound``, 3 = non-finite state; failed_step is the period index or -1.
     """
@@ -153,7 +154,7 @@ def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, ctrl
         for i in range(n):
             if not math.isfinite(u_cmd[i]):
                 return 1, k
-            ext[i] = ext_tau[k, i]
+            ext[i] = ext_tau[k, i] if ext_tau.shape[0] > 0 else 0.0
         # 4. plant, RK4 with zero-order-hold torque
         for j in range(substeps):
             for i in range(n):

@@ -24,16 +24,19 @@ def result_metrics(t, e, u, sigma, T: float = 1.0, fraction: float = 0.05) -> di
     * ``final_error``: |e| at the last sample;
     * ``chattering``: total variation of u per second of run.
     """
+    # trusted arrays from the simulator: the unchecked cores of tvsmc.metrics (the batch
+    # computes these under the GIL, so the public functions' input checks are skipped)
     Tm = min(T, float(t[-1]))
     duration = float(t[-1] - t[0]) or 1.0
+    tT, eT = mt._truncate(t, e, Tm)
     return {
-        "iae": mt.iae(t, e, Tm),
-        "itae": mt.itae(t, e, Tm),
-        "settling_time": mt.settling_time(t, e, fraction=fraction),
-        "peak_torque": mt.peak(u),
+        "iae": mt._iae(tT, eT),
+        "itae": mt._itae(tT, eT),
+        "settling_time": mt._settling_time(t, e, fraction * np.abs(e[0])),
+        "peak_torque": mt._peak(u),
         "sigma0": np.abs(sigma[0]),
         "final_error": np.abs(e[-1]),
-        "chattering": mt.total_variation(u) / duration,
+        "chattering": mt._total_variation(u) / duration,
     }
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
@@ -134,7 +135,7 @@ def _prepare(ex: Experiment):
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"Experiment: the reference's {name} is not finite everywhere")
     if ex.external_torque is None:
-        ext = np.zeros((N, ex.plant.n))
+        ext = np.zeros((0, ex.plant.n))
     else:
         ext = np.ascontiguousarray(np.asarray(ex.external_torque(t), dtype=float))
         if ext.shape != (N, ex.plant.n) or not np.all(np.isfinite(ext)):
@@ -142,14 +143,29 @@ def _prepare(ex: Experiment):
     return q_d, qd_d, qdd_d, ext
 
 
-def _run(ex: Experiment, record_every: int):
+_BUFFERS = threading.local()
+
+
+def _records(R: int, n: int, reuse: bool) -> dict:
+    """Record arrays for R samples; with ``reuse`` a per-thread buffer (batch metrics mode)."""
+    if reuse:
+        cached = getattr(_BUFFERS, "rec", None)
+        if cached is not None and cached["t"].shape[0] == R and cached["q"].shape[1] == n:
+            return cached
+    rec = dict(t=np.empty(R), q=np.empty((R, n)), qd=np.empty((R, n)), q_meas=np.empty((R, n)),
+               qd_meas=np.empty((R, n)), u_cmd=np.empty((R, n)), u=np.empty((R, n)), diag=np.empty((R, 3, n)))
+    if reuse:
+        _BUFFERS.rec = rec
+    return rec
+
+
+def _run(ex: Experiment, record_every: int, reuse: bool = False):
     cfg = ex.config
     n = ex.plant.n
     q_d, qd_d, qdd_d, ext = _prepare(ex)
     N = q_d.shape[0]
     R = (N + record_every - 1) // record_every
-    rec = dict(t=np.empty(R), q=np.empty((R, n)), qd=np.empty((R, n)), q_meas=np.empty((R, n)),
-               qd_meas=np.empty((R, n)), u_cmd=np.empty((R, n)), u=np.empty((R, n)), diag=np.empty((R, 3, n)))
+    rec = _records(R, n, reuse)
     code, step = run_closed_loop(cfg.Ts, cfg.substeps, cfg.q0, cfg.qd0, q_d, qd_d, qdd_d, ext, ex.controller.packed,
                                  ex.plant.parameters, ex.plant.consts, ex.hardware.packed(), cfg.state_bound,
                                  record_every, rec["t"], rec["q"], rec["qd"], rec["q_meas"], rec["qd_meas"],
@@ -170,6 +186,16 @@ def _config_dict(ex: Experiment) -> dict:
             "hardware": ex.hardware, "config": ex.config}
 
 
+def _to_result(ex: Experiment, status: str, rec: dict, q_d: np.ndarray, every: int = 1) -> SimulationResult:
+    """Build the frozen result from record arrays (copies, decimated by ``every``)."""
+    r = {k: np.array(v[::every]) for k, v in rec.items()}
+    q_d = np.array(q_d[::every])
+    diag = r["diag"]
+    return SimulationResult(t=r["t"], q=r["q"], qd=r["qd"], q_meas=r["q_meas"], qd_meas=r["qd_meas"], q_d=q_d,
+                            e=r["q"] - q_d, u_cmd=r["u_cmd"], u=r["u"], s=diag[:, 0], sigma=diag[:, 1], f=diag[:, 2],
+                            status=status, config=_config_dict(ex))
+
+
 def simulate(ex: Experiment) -> SimulationResult:
     """Run one experiment and return its full :class:`SimulationResult`.
 
@@ -177,10 +203,7 @@ def simulate(ex: Experiment) -> SimulationResult:
     ``status`` names the step and the time and the arrays end at that step.
     """
     status, rec, q_d = _run(ex, ex.config.record_every)
-    diag = rec["diag"]
-    return SimulationResult(t=rec["t"], q=rec["q"], qd=rec["qd"], q_meas=rec["q_meas"], qd_meas=rec["qd_meas"],
-                            q_d=q_d, e=rec["q"] - q_d, u_cmd=rec["u_cmd"], u=rec["u"], s=diag[:, 0], sigma=diag[:, 1],
-                            f=diag[:, 2], status=status, config=_config_dict(ex))
+    return _to_result(ex, status, rec, q_d)
 
 
 @dataclass(frozen=True, slots=True)
@@ -199,25 +222,12 @@ class BatchResult:
 
 def _member(ex: Experiment, keep: str, record_every: int, T: float) -> BatchResult:
     try:
-        if keep == "metrics":
-            status, rec, q_d = _run(ex, 1)
-            e = rec["q"] - q_d
-            mets = result_metrics(rec["t"], e, rec["u"], rec["diag"][:, 1], T) if status == "ok" else None
-            return BatchResult(ex.label, status, mets)
-        res = simulate(Experiment(ex.plant, ex.controller, ex.reference, ex.hardware,
-                                  _with_record_every(ex.config, record_every), ex.external_torque, ex.label))
-        full = res if record_every == 1 else None
-        mets = res.metrics(T) if res.ok and full is not None else None
-        if res.ok and mets is None:
-            status, rec, q_d = _run(ex, 1)
-            mets = result_metrics(rec["t"], rec["q"] - q_d, rec["u"], rec["diag"][:, 1], T)
-        return BatchResult(ex.label, res.status, mets, res)
+        status, rec, q_d = _run(ex, 1, reuse=True)
+        mets = result_metrics(rec["t"], rec["q"] - q_d, rec["u"], rec["diag"][:, 1], T) if status == "ok" else None
+        res = _to_result(ex, status, rec, q_d, record_every) if keep == "trajectories" else None
+        return BatchResult(ex.label, status, mets, res)
     except Exception as exc:  # a failed member must not lose the others' results
         return BatchResult(ex.label, f"error: {type(exc).__name__}: {exc}", None)
-
-
-def _with_record_every(cfg: SimulationConfig, k: int) -> SimulationConfig:
-    return SimulationConfig(cfg.T, cfg.Ts, cfg.substeps, cfg.q0, cfg.qd0, cfg.state_bound, k)
 
 
 def simulate_batch(experiments: Sequence[Experiment], workers: int | None = None, keep: str = "metrics",
