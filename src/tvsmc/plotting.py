@@ -108,7 +108,8 @@ def plot_results(results: Sequence, labels: Sequence[str], t_torque: float = 0.2
             axes[i, j].set_xlabel("t [s]")
             axes[i, j].grid(True, alpha=0.3)
             axes[i, j].axhline(0.0, color="k", lw=0.6)
-    axes[0, 0].legend(fontsize=8)
+    if results:
+        axes[0, 0].legend(fontsize=8)
     if title:
         fig.suptitle(title)
     return fig, axes
@@ -167,7 +168,8 @@ def plot_circle(results: Sequence, labels: Sequence[str], reference, l1: float, 
     for a in axes.flat:
         a.grid(True, alpha=0.3)
     axes[0, 0].legend(fontsize=8)
-    axes[0, 1].legend(fontsize=8)
+    if results:
+        axes[0, 1].legend(fontsize=8)
     if title:
         fig.suptitle(title)
     return fig, axes

@@ -1,0 +1,219 @@
+"""The reproduce runner: every built-in runs, files are written atomically, JSON schema, claims PASS."""
+
+import csv
+import json
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tvsmc import scenarios, simulate
+from tvsmc.cli import main
+from tvsmc.experiment_config import parse_scenario
+from tvsmc.reproduce import (JSON_JOINT_KEYS, CaseOutcome, check_claims, reproduce, run_scenario, summary,
+                             write_scenario)
+
+SHORT_T = 0.25  # s: horizon that keeps the figure/table tests fast
+
+
+@pytest.fixture(scope="module")
+def full_outcomes():
+    """Every built-in at its real horizon, no files (a second of simulation in all)."""
+    return {name: run_scenario(scenarios.load(name)) for name in scenarios.names()}
+
+
+def test_step_scenario_claims_all_pass(full_outcomes):
+    """The paper's step (spec section 7, experiment 2) at its real 1 s horizon."""
+    o = full_outcomes["step"]
+    assert [c.label for c in o.cases] == ["REA-GSMC", "TVSMC"] and all(c.status == "ok" for c in o.cases)
+    assert {c.type for c in o.claims} == {"no_reaching_phase", "less_peak_torque", "less_sluggish"}
+    for c in o.claims:
+        assert c.passed, (c.claim, c.evidence)
+
+
+@pytest.mark.parametrize("name", scenarios.names())
+def test_every_builtin_claim_passes(full_outcomes, name):
+    o = full_outcomes[name]
+    assert o.claims
+    failed = [(c.claim, c.evidence) for c in o.claims if not c.passed]
+    assert not failed
+
+
+def test_fig1_ideal_metrics_match_closed_forms(full_outcomes):
+    from tvsmc import TimeVaryingForcing
+    from tvsmc.design import design
+
+    o = full_outcomes["fig1"]
+    for case, tn in zip(o.cases, (0.2, 0.4, 0.6)):
+        assert len(case.joints) == 1 and case.tn == tn and case.payload is None
+        d = design(10.0, -1.0, 0.0, 0.8, tn, T=1.0)  # an independent route to IAE and ITAE
+        assert case.joints[0]["iae"] == pytest.approx(d.iae, rel=1e-6)
+        assert case.joints[0]["itae"] == pytest.approx(d.itae, rel=1e-6)
+        assert case.joints[0]["peak_torque"] is None
+        assert abs(float(TimeVaryingForcing(10.0, -1.0, 0.0, 0.8, tn).error(0.8))) < 1e-12
+
+
+def test_runner_metrics_equal_a_single_simulate(full_outcomes):
+    """Two routes agree: the batch runner and simulate(ex).metrics() on the same experiment."""
+    scn = scenarios.load("step")
+    res = simulate(scn.case("TVSMC").experiment)
+    m = res.metrics(1.0)
+    joints = full_outcomes["step"].cases[1].joints
+    for k in ("iae", "itae", "settling_time", "peak_torque", "final_error", "chattering"):
+        np.testing.assert_allclose([j[k] for j in joints], m[k], rtol=1e-12)
+
+
+def test_paper_numbers_order_of_magnitude(full_outcomes):
+    """Step: TVSMC needs well under half REA-GSMC's peak torque at the same 5 % settling time."""
+    rea, tv = full_outcomes["step"].cases
+    for j in range(2):
+        assert tv.joints[j]["peak_torque"] < 0.5 * rea.joints[j]["peak_torque"]
+        assert abs(tv.joints[j]["settling_time"] - rea.joints[j]["settling_time"]) < 0.02
+        assert tv.joints[j]["sigma0"] == 0.0
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro")
+    calls = []
+    scns = [scenarios.load(n) for n in scenarios.names()]
+    outcomes = reproduce(scns, out, T=SHORT_T, progress=calls.append)
+    return out, outcomes, scns, calls
+
+
+def test_every_scenario_writes_figures_and_tables(written):
+    out, outcomes, scns, calls = written
+    assert len(calls) == sum(len(s.cases) for s in scns) + len(scns)  # one per case and per figure
+    for o in outcomes:
+        d = out / o.name
+        png, pdf = (d / f"{o.name}.png").read_bytes(), (d / f"{o.name}.pdf").read_bytes()
+        assert png.startswith(b"\x89PNG") and len(png) > 20_000
+        assert pdf.startswith(b"%PDF") and len(pdf) > 5_000
+        rows = list(csv.DictReader((d / "metrics.csv").open()))
+        n_joints = 1 if o.scenario.kind == "ideal" else 2
+        assert len(rows) == len(o.cases) * n_joints
+        assert {r["case"] for r in rows} == {c.label for c in o.cases}
+        assert all(float(r["iae"]) > 0 for r in rows)
+        rec = json.loads((d / "metrics.json").read_text())
+        assert rec["name"] == o.name and len(rec["claims"]) == len(o.claims)
+        assert all("evidence" in c for c in rec["claims"])
+
+
+def test_no_temporary_files_left(written):
+    out = written[0]
+    assert not [p for p in out.rglob("*") if p.name.startswith(".") or ".tmp-" in p.name]
+
+
+def test_report_lists_each_claim_and_embeds_figures(written):
+    out, outcomes, _, _ = written
+    md = (out / "report.md").read_text()
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == len(outcomes)
+    assert "src='http" not in page and "<link" not in page  # self-contained
+    for o in outcomes:
+        assert f"(`{o.name}`)" in md and f"{o.name}/{o.name}.png" in md
+        for c in o.claims:
+            assert c.claim in md
+            assert ("**PASS**" if c.passed else "**FAIL**") in md
+    assert json.loads((out / "summary.json").read_text()) == summary(outcomes)
+
+
+def _check_schema(data):
+    assert set(data) == {"scenarios"}
+    for s in data["scenarios"]:
+        assert set(s) == {"name", "cases", "claims"}
+        for c in s["cases"]:
+            assert set(c) == {"label", "forcing", "tf", "tn", "payload", "joints"}
+            assert c["forcing"] in ("none", "exponential", "time_varying")
+            assert len(c["joints"]) == (1 if s["name"] == "fig1" else 2)
+            for j in c["joints"]:
+                assert set(j) == set(JSON_JOINT_KEYS)
+                assert all(v is None or isinstance(v, float) for v in j.values())
+        for cl in s["claims"]:
+            assert set(cl) == {"claim", "passed"} and isinstance(cl["passed"], bool) and cl["claim"]
+
+
+def test_json_schema_of_reproduce(tmp_path, capsys):
+    rc = main(["reproduce", "fig1", "step", "--json", "--no-figures", "--out", str(tmp_path)])
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert captured.err == "" and len(captured.out.strip().splitlines()) == 1
+    _check_schema(data)
+    assert [s["name"] for s in data["scenarios"]] == ["fig1", "step"]
+    step = data["scenarios"][1]
+    assert step["cases"][0]["tf"] is None and step["cases"][1]["tf"] == 0.8 and step["cases"][1]["tn"] == 0.4
+    assert step["cases"][1]["payload"] == 0.2
+    assert rc == 0 and all(c["passed"] for s in data["scenarios"] for c in s["claims"])
+
+
+def test_text_output_and_unknown_name(tmp_path, capsys):
+    assert main(["reproduce", "fig1", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "PASS" in out and "claims: 3 of 3 PASS" in out and (tmp_path / "fig1" / "fig1.png").exists()
+    assert main(["reproduce", "fig9", "--out", str(tmp_path)]) == 2
+    assert "fig9" in capsys.readouterr().err
+
+
+def test_failed_claim_gives_exit_1(tmp_path, capsys):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('name = "c"\n[simulation]\nT = 0.3\n[metrics]\nT = 0.3\n'
+                   '[[cases]]\nlabel = "tf 0.2"\ncontroller = { tf = 0.2 }\n[[cases]]\nlabel = "tf 0.25"\n'
+                   'controller = { tf = 0.25 }\n[[claims]]\ntype = "monotone"\ncases = ["tf 0.2", "tf 0.25"]\n'
+                   'metric = "peak_torque"\norder = "increasing"\n')
+    assert main(["simulate", str(cfg), "--out", str(tmp_path / "o"), "--no-figures"]) == 1
+    assert "FAIL" in capsys.readouterr().out
+
+
+def _case(label, **joint):
+    base = dict.fromkeys(("iae", "itae", "settling_time", "approach_time", "peak_torque", "final_error",
+                          "chattering", "sigma0", "max_sigma"), 1.0)
+    base.update(joint)
+    return CaseOutcome(label, "time_varying", 0.8, 0.4, 0.2, "ok", (base, base), {})
+
+
+@pytest.mark.parametrize("claim,cases,expected", [
+    ({"type": "monotone", "cases": ["a", "b"], "metric": "iae", "order": "increasing"},
+     [_case("a", iae=1.0), _case("b", iae=2.0)], True),
+    ({"type": "monotone", "cases": ["a", "b"], "metric": "iae", "order": "increasing"},
+     [_case("a", iae=2.0), _case("b", iae=2.0)], False),  # strict
+    ({"type": "robust", "cases": ["a", "b"], "reference": "a"}, [_case("a", iae=1.0), _case("b", iae=1.04)], True),
+    ({"type": "robust", "cases": ["a", "b"], "reference": "a"}, [_case("a", iae=1.0), _case("b", iae=1.06)], False),
+    ({"type": "less_peak_torque", "case": "a", "baseline": "b"},
+     [_case("a", peak_torque=1.0), _case("b", peak_torque=2.0)], True),
+    ({"type": "less_peak_torque", "case": "a", "baseline": "b"},
+     [_case("a", peak_torque=1.0, settling_time=0.8), _case("b", peak_torque=2.0, settling_time=0.5)], False),
+    ({"type": "less_sluggish", "case": "a", "baseline": "b"},
+     [_case("a", approach_time=0.1), _case("b", approach_time=0.1)], False),
+    ({"type": "no_reaching_phase", "cases": ["a"]}, [_case("a", sigma0=0.0, max_sigma=0.3), _case("b")], True),
+    ({"type": "no_reaching_phase", "cases": ["a"]}, [_case("a", sigma0=10.0, max_sigma=10.0), _case("b")], False),
+])
+def test_claims_are_computed(claim, cases, expected):
+    scn = parse_scenario({"name": "t", "cases": [{"label": "a"}, {"label": "b"}], "claims": [claim]})
+    (res,) = check_claims(scn, cases)
+    assert res.passed is expected and res.evidence
+
+
+def test_unfinished_case_fails_its_claims():
+    scn = parse_scenario({"name": "t", "cases": [{"label": "a"}, {"label": "b"}],
+                          "claims": [{"type": "less_sluggish", "case": "a", "baseline": "b"}]})
+    broken = replace(_case("b"), status="state bound exceeded at step 9 (t = 0.0007 s)", joints=())
+    (res,) = check_claims(scn, [_case("a"), broken])
+    assert not res.passed and "did not finish" in res.evidence
+
+
+def test_diverging_case_is_reported_not_fatal(tmp_path):
+    scn = parse_scenario({"name": "t", "simulation": {"T": 0.2, "state_bound": 1.0}, "metrics": {"T": 0.2},
+                          "cases": [{"label": "a"}]})
+    o = run_scenario(scn)
+    assert o.cases[0].status.startswith("state bound exceeded")
+    paths = write_scenario(o, tmp_path)
+    assert paths["png"].exists() and "state bound" in paths["csv"].read_text()
+
+
+def test_progress_bar_quiet_under_json(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "tvsmc.cli", "reproduce", "tn", "--json", "--out", str(tmp_path)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stderr == ""
+    _check_schema(json.loads(proc.stdout))
