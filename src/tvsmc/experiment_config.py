@@ -226,7 +226,7 @@ CLAIM_SCHEMA: dict[str, dict[str, Key]] = {
     "no_reaching_phase": {
         "cases": Key("list_str", None, "cases checked", required=True),
         "sigma0_max": _f(1e-9, "|sigma(0)| must not exceed this", "rad/s", lo=0),
-        "sigma_max": _f(1.0, "max |sigma| over the run must not exceed this (sigma bounded)", "rad/s", lo=0, lo_open=True),
+        "sigma_max": _f(1.0, "max |sigma| over the run must not exceed this (sigma bounded; the default is the paper's boundary layer phi: sigma never leaves it)", "rad/s", lo=0, lo_open=True),
     },
     "less_peak_torque": {
         "case": Key("str", None, "case that should need less torque", required=True),

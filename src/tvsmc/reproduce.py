@@ -423,6 +423,10 @@ the target" metric). Peak |u|: applied torque. Final |e|: at the end of the run.
 of u per second. Fig. 1 has one joint, the scalar ideal error of e' = -c e + f; its IAE and ITAE are exact."""
 
 
+def _md_cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
 def write_report(outcomes: Sequence[ScenarioOutcome], out_dir: str | Path, files: Sequence[dict],
                  elapsed: float | None = None) -> dict[str, Path]:
     """Write ``report.md``, a self-contained ``report.html`` (figures embedded) and ``summary.json``."""
@@ -438,7 +442,7 @@ def write_report(outcomes: Sequence[ScenarioOutcome], out_dir: str | Path, files
              f"Claims: {n_pass} of {n_all} PASS (computed from the metrics).")
     md = ["# tvsmc: the paper's experiments in simulation", "", intro, "", "## Claims", "",
           "| scenario | claim | result |", "|---|---|---|"]
-    md += [f"| {o.name} | {c.claim} | **{'PASS' if c.passed else 'FAIL'}** |" for o in outcomes for c in o.claims]
+    md += [f"| {o.name} | {_md_cell(c.claim)} | **{'PASS' if c.passed else 'FAIL'}** |" for o in outcomes for c in o.claims]
     hp = [f"<h1>tvsmc: the paper's experiments in simulation</h1><p>{html.escape(intro)}</p><h2>Claims</h2>",
           "<table><tr><th>scenario</th><th>claim</th><th>result</th></tr>"]
     hp += [f"<tr><td>{html.escape(o.name)}</td><td>{html.escape(c.claim)}</td><td class='{'pass' if c.passed else 'fail'}'>"
@@ -455,7 +459,8 @@ def write_report(outcomes: Sequence[ScenarioOutcome], out_dir: str | Path, files
             b64 = base64.b64encode(Path(f["png"]).read_bytes()).decode("ascii")
             hp.append(f"<img alt='{html.escape(s.name)}' src='data:image/png;base64,{b64}'>")
         rows = _rows(o)
-        md += ["| " + " | ".join(_HEAD) + " |", "|" + "---|" * len(_HEAD)] + ["| " + " | ".join(r) + " |" for r in rows]
+        md += ["| " + " | ".join(_HEAD) + " |", "|" + "---|" * len(_HEAD)]
+        md += ["| " + " | ".join(_md_cell(v) for v in r) + " |" for r in rows]
         hp.append("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in _HEAD) + "</tr>"
                   + "".join("<tr>" + "".join(f"<td>{html.escape(v)}</td>" for v in r) + "</tr>" for r in rows) + "</table>")
         ex = _extras_lines(o)
