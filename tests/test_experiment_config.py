@@ -1,5 +1,7 @@
 """Scenario files: the schema's defaults, strict validation naming the key, docs in sync, CLI exit 2."""
 
+import doctest
+import importlib
 import math
 import re
 import subprocess
@@ -23,6 +25,12 @@ def minimal(**extra):
     doc = {"name": "t", "cases": [{"label": "a"}]}
     doc.update(extra)
     return doc
+
+
+@pytest.mark.parametrize("name", ["tvsmc.experiment_config", "tvsmc.scenarios"])
+def test_docstring_examples(name):
+    failed, attempted = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
+    assert failed == 0 and attempted > 0
 
 
 def test_builtins_listed_in_paper_order_and_valid():

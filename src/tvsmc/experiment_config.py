@@ -19,7 +19,7 @@ Examples
 >>> parse_scenario({"name": "x", "controller": {"tf": -1.0}, "cases": [{"label": "a"}]})
 Traceback (most recent call last):
 ...
-ValueError: <dict>: controller.tf = -1.0 is invalid: must be > 0 [s]
+ValueError: <dict>: controller.tf = -1.0 is invalid: must be a number or a list of 2 numbers > 0 [s]
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ class Key:
 
     Parameters
     ----------
-    kind : {"float", "int", "str", "bool", "joint", "vec2", "table", "list_str"}
+    kind : {"float", "int", "str", "joint", "vec2", "table", "list_str"}
         ``joint``: a number or a list of ``N_JOINTS`` numbers (one per joint); ``vec2``: a list of
         two numbers; ``table``: a table of parameter name -> number; ``list_str``: list of labels.
     default : object
@@ -83,9 +83,9 @@ class Key:
         """What the key accepts, as the tail of an error message."""
         if self.choices:
             return "be one of " + ", ".join(repr(c) for c in self.choices)
-        what = {"float": "a number", "int": "an integer", "str": "a string", "bool": "true or false",
+        what = {"float": "a number", "int": "an integer", "str": "a string",
                 "joint": f"a number or a list of {N_JOINTS} numbers", "vec2": "a list of 2 numbers",
-                "table": "a table of name = number", "list_str": "a list of case labels"}[self.kind]
+                "table": "a table of name = number", "list_str": "a non-empty list of case labels"}[self.kind]
         rng = []
         if self.lo is not None:
             rng.append(f"{'>' if self.lo_open else '>='} {self.lo:g}")
@@ -347,64 +347,38 @@ def _is_num(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _check_range(path, key: Key, x, shown):
-    if not math.isfinite(x):
-        raise _bad(path, shown, key.allowed())
-    if key.lo is not None and (x <= key.lo if key.lo_open else x < key.lo):
-        raise _bad(path, shown, key.allowed())
-    if key.hi is not None and (x >= key.hi if key.hi_open else x > key.hi):
-        raise _bad(path, shown, key.allowed())
+def _in_range(key: Key, x: float) -> bool:
+    return (math.isfinite(x) and (key.lo is None or (x > key.lo if key.lo_open else x >= key.lo))
+            and (key.hi is None or (x < key.hi if key.hi_open else x <= key.hi)))
 
 
 def _value(path: str, key: Key, v):
     """Validate one value; return it normalised (floats, lists of floats, None for false)."""
     if key.allow_false and v is False:
         return None
-    k = key.kind
+    k, bad = key.kind, _bad(path, v, key.allowed())
     if k == "str":
-        if not isinstance(v, str):
-            raise _bad(path, v, key.allowed())
-        if key.choices and v not in key.choices:
-            raise _bad(path, v, key.allowed())
+        if not isinstance(v, str) or (key.choices and v not in key.choices):
+            raise bad
         return v
-    if k == "bool":
-        if not isinstance(v, bool):
-            raise _bad(path, v, key.allowed())
-        return v
-    if k == "int":
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise _bad(path, v, key.allowed())
-        _check_range(path, key, v, v)
-        return v
-    if k == "float":
-        if not _is_num(v):
-            raise _bad(path, v, key.allowed())
-        _check_range(path, key, float(v), v)
-        return float(v)
-    if k in ("joint", "vec2"):
-        if _is_num(v) and k == "joint":
-            _check_range(path, key, float(v), v)
-            return float(v)
-        if not (isinstance(v, list) and len(v) == (N_JOINTS if k == "joint" else 2) and all(_is_num(x) for x in v)):
-            raise _bad(path, v, key.allowed())
-        for x in v:
-            _check_range(path, key, float(x), v)
-        return [float(x) for x in v]
-    if k == "table":
-        if not isinstance(v, dict):
-            raise _bad(path, v, key.allowed())
-        out = {}
-        for name, x in v.items():
-            if not _is_num(x):
-                raise _bad(f"{path}.{name}", x, "be a number >= 0")
-            _check_range(f"{path}.{name}", key, float(x), x)
-            out[name] = float(x)
-        return out
     if k == "list_str":
         if not (isinstance(v, list) and v and all(isinstance(x, str) for x in v)):
-            raise _bad(path, v, "be a non-empty list of case labels")
+            raise bad
         return list(v)
-    raise AssertionError(k)  # pragma: no cover
+    if k == "table":
+        if not isinstance(v, dict):
+            raise bad
+        return {name: _value(f"{path}.{name}", dataclasses.replace(key, kind="float"), x) for name, x in v.items()}
+    if k == "int":
+        xs = [v] if isinstance(v, int) and not isinstance(v, bool) else None
+    elif k == "float" or (k == "joint" and _is_num(v)):
+        xs = [v] if _is_num(v) else None
+    else:  # a list per joint, or a 2-vector
+        ok = isinstance(v, list) and len(v) == (N_JOINTS if k == "joint" else 2) and all(_is_num(x) for x in v)
+        xs = v if ok else None
+    if xs is None or not all(_in_range(key, float(x)) for x in xs):
+        raise bad
+    return v if k == "int" else [float(x) for x in v] if isinstance(v, list) else float(v)
 
 
 def _section(path: str, schema: dict[str, Key], table, allowed_keys=None) -> dict:
