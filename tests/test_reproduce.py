@@ -217,3 +217,15 @@ def test_progress_bar_quiet_under_json(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stderr == ""
     _check_schema(json.loads(proc.stdout))
+
+
+def test_result_plot_delegates_to_plot_results():
+    """SimulationResult.plot() draws the paper's layout through tvsmc.plotting.plot_results."""
+    import matplotlib.pyplot as plt
+
+    ex = scenarios.load("step").case("TVSMC").experiment
+    res = simulate(replace(ex, config=replace(ex.config, T=0.05)))
+    fig, axes = res.plot()
+    assert axes.shape == (3, 2) and axes[1, 0].get_ylabel() == "u1 [N m]"
+    assert len(axes[0, 0].lines) == 2  # the error and the zero line
+    plt.close(fig)
