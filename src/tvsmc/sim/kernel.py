@@ -21,7 +21,7 @@ from numba import njit
 
 from ..control.gsmc import gsmc_init, gsmc_update
 from ..plants.two_link import two_link_accel
-from .hardware import HW_HEAD, apply_actuator, encoder_count, friction, tach_edges, tach_velocity
+from .hardware import apply_actuator, encoder_count, friction, tach_edges, tach_velocity
 
 __all__ = ["run_closed_loop", "rk4_integrate", "STATUS"]
 
