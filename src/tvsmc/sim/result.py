@@ -87,4 +87,4 @@ class SimulationResult:
         """Errors, torques over the first ``t_torque`` s and sigma; returns (fig, axes)."""
         from ..plotting import plot_results
 
-        return plot_results([self], [self.config.get("label", "")], t_torque=t_torque)
+        return plot_results([self], [self.config.get("label") or "simulation"], t_torque=t_torque)
