@@ -50,3 +50,11 @@ def test_bad_input_exit_2_no_traceback(args, needle):
     assert needle in proc.stderr
     assert "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_unwritable_destination_names_the_file(tmp_path, capsys):
+    target = tmp_path / "no_dir_here" / "sub"
+    target.parent.write_text("a file, not a folder")
+    assert main(["design", "--c", "10", "--e0", "-1", "--tf", "0.8", "--tn", "0.4", "--plot", str(target / "f.png")]) == 2
+    err = capsys.readouterr().err
+    assert f"cannot write {target / 'f.png'}" in err and ".tmp-" not in err

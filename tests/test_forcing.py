@@ -205,3 +205,10 @@ def test_bad_time():
     fn = ExponentialForcing(10.0, -1.0, 0.0)
     with pytest.raises(ValueError, match="t = -1.0"):
         fn.error(-1.0)
+
+
+def test_out_of_floating_point_range_is_an_error_not_nan():
+    with pytest.raises(ValueError, match="k = de0 \\+ c e0"):
+        TimeVaryingForcing(c=1e308, e0=1e308, de0=0.0, tf=0.8, tn=0.4)
+    with pytest.raises(ValueError, match="k = de0 \\+ c e0"):
+        ExponentialForcing(c=1e200, e0=1e200, de0=0.0)

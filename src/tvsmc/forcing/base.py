@@ -56,6 +56,10 @@ class ForcingFunction:
             raise ValueError(f"{owner}: c, e0, de0 must be scalars or of shape (n,), got shape {c.shape}")
         for name, arr in (("c", c), ("e0", e0), ("de0", de0)):
             object.__setattr__(self, name, np.array(arr, dtype=float))
+        with np.errstate(over="ignore", invalid="ignore"):
+            k = de0 + c * e0
+        require(np.isfinite(k) & (np.abs(k) < 1e150), owner, "k = de0 + c e0", k,
+                "be finite and below 1e150 in magnitude (c, e0 or de0 too large for floating point)")
 
     # -- public API -----------------------------------------------------------------------
     @property

@@ -169,7 +169,11 @@ class TimeVaryingForcing(ForcingFunction):
             ) from None
         object.__setattr__(self, "tf", np.array(tf, dtype=float))
         object.__setattr__(self, "tn", np.array(tn, dtype=float))
-        alpha = np.asarray(_tv_alpha_ufunc(self.c, self.e0, self.de0, self.tn, self.tf), dtype=float)
+        with np.errstate(all="ignore"):
+            alpha = np.asarray(_tv_alpha_ufunc(self.c, self.e0, self.de0, self.tn, self.tf), dtype=float)
+        if not np.all(np.isfinite(alpha)):
+            raise ValueError(f"{owner}: alpha (14) is not finite for c = {self.c.tolist()}, tn = {self.tn.tolist()}, "
+                             f"tf = {self.tf.tolist()}: the design is outside floating-point range")
         object.__setattr__(self, "alpha", alpha)
 
     def breakpoints(self) -> tuple[float, ...]:
