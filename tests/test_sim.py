@@ -250,3 +250,50 @@ def test_model_with_indefinite_mass_matrix_rejected():
 
     with pytest.raises(ValueError, match="not positive definite"):
         _check_mass_matrix("SlidingModeController", Broken())
+
+
+@pytest.mark.parametrize("t0", [0.0, 0.3, 5.0])
+def test_controller_started_at_any_clock_time(t0):
+    """The forcing runs on t - t0, so sigma(t0) = 0 whatever the hardware clock reads."""
+    ctl = SlidingModeController(TwoLinkArm(), "time_varying", tf=0.8, tn=0.4)
+    ref = (TARGET, np.zeros(2), np.zeros(2))
+    state = ctl.init(t0, Q0, np.zeros(2), ref)
+    u, state, diag = ctl.step(t0, Q0, np.zeros(2), ref, state)
+    assert np.all(diag[1] == 0.0)
+    np.testing.assert_allclose(diag[2], 10.0 * (Q0 - TARGET), rtol=1e-14)  # f(0) = c e0
+    ref0 = ctl.init(0.0, Q0, np.zeros(2), ref)
+    u0, _, _ = ctl.step(0.0, Q0, np.zeros(2), ref, ref0)
+    np.testing.assert_array_equal(u, u0)
+
+
+def test_controller_step_checks_its_inputs():
+    ctl = SlidingModeController(TwoLinkArm())
+    ref = (TARGET, np.zeros(2), np.zeros(2))
+    state = ctl.init(0.0, Q0, np.zeros(2), ref)
+    with pytest.raises(ValueError, match="state"):
+        ctl.step(0.0, Q0, np.zeros(2), ref, state[:3])
+    with pytest.raises(ValueError, match="q_meas"):
+        ctl.step(0.0, Q0[:1], np.zeros(2), ref, state)
+    with pytest.raises(ValueError, match="finite"):
+        ctl.step(0.0, np.array([np.nan, 0.0]), np.zeros(2), ref, state)
+    u, _, _ = ctl.step(0.0, list(Q0), [0.0, 0.0], ref, state)  # lists are converted
+    assert u.shape == (2,)
+
+
+def test_divergence_with_paper_hardware_stops_promptly():
+    """With the tachometer on, a run that blows up within one period must still stop with a status."""
+    ex = Experiment(TwoLinkArm(), SlidingModeController(TwoLinkArm(), K=1e5), StepReference(TARGET),
+                    Hardware(torque_limit=None, dac_bits=None), SimulationConfig(Ts=0.05, T=1.0, state_bound=1e300))
+    res = simulate(ex)
+    assert not res.ok and ("state" in res.status) and "step" in res.status
+    assert all(np.all(np.isfinite(a)) for a in (res.q, res.qd, res.u, res.sigma))
+
+
+def test_non_finite_torque_stops_with_status():
+    """Finite but enormous bounds make Gamma = D + |H| P overflow: the torque command is not finite."""
+    ctl = SlidingModeController(TwoLinkArm(), D=1e308, P={"m_p": 1e308})
+    ex = Experiment(TwoLinkArm(), ctl, StepReference([1.0, 1.0]), Hardware(torque_limit=None, dac_bits=None),
+                    SimulationConfig(q0=np.zeros(2)))
+    res = simulate(ex)
+    assert res.status == "non-finite torque at step 0 (t = 0 s)"
+    assert res.t.size == 0

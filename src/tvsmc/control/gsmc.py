@@ -15,9 +15,10 @@ simulator's inner loop and :meth:`SlidingModeController.step` (for real hardware
 it. The controller's state is explicit (a float array), so one controller object can drive
 many runs and a step has no hidden side effects.
 
-State layout (length 1 + 5 n): ``[t_prev, s_prev (n), int_s (n), e0 (n), de0 (n), alpha (n)]``.
-The integral of s is advanced by the forward (rectangle) rule over the elapsed time
-t - t_prev, using the s of the previous step, so sigma(0) = s(0) = 0.
+State layout (length 2 + 5 n): ``[t0, t_prev, s_prev (n), int_s (n), e0 (n), de0 (n), alpha (n)]``.
+The forcing function runs on the time since the start, t - t0. The integral of s is advanced by
+the forward (rectangle) rule over the elapsed time t - t_prev, using the s of the previous
+step, so sigma(t0) = s(t0) = 0.
 """
 
 from __future__ import annotations
@@ -77,17 +78,18 @@ def gsmc_init(t0, q, qd, q_d, qd_d, params, state):
     m = int(params[1])
     o_kind, o_c, _, _, _, o_tf, o_tn, _, _, _ = _offsets(n, m)
     state[0] = t0
+    state[1] = t0
     for i in range(n):
         e0 = q[i] - q_d[i]
         de0 = qd[i] - qd_d[i]
-        state[1 + i] = 0.0
-        state[1 + n + i] = 0.0
-        state[1 + 2 * n + i] = e0
-        state[1 + 3 * n + i] = de0
+        state[2 + i] = 0.0
+        state[2 + n + i] = 0.0
+        state[2 + 2 * n + i] = e0
+        state[2 + 3 * n + i] = de0
         if int(params[o_kind + i]) == 2:
-            state[1 + 4 * n + i] = tv_alpha(params[o_c + i], e0, de0, params[o_tn + i], params[o_tf + i])
+            state[2 + 4 * n + i] = tv_alpha(params[o_c + i], e0, de0, params[o_tn + i], params[o_tf + i])
         else:
-            state[1 + 4 * n + i] = 0.0
+            state[2 + 4 * n + i] = 0.0
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -104,7 +106,7 @@ def gsmc_update(t, q, qd, q_d, qd_d, qdd_d, params, state, new_state, u, diag, v
         Reference and its first two derivatives at t.
     params : ndarray
         Packed controller parameters (:meth:`SlidingModeController.packed`).
-    state : ndarray, shape (1 + 5 n,)
+    state : ndarray, shape (2 + 5 n,)
         Controller state before the step. ``new_state`` may be the same array.
     u : ndarray, shape (n,)
         Output: torque command [N m].
@@ -117,14 +119,15 @@ def gsmc_update(t, q, qd, q_d, qd_d, qdd_d, params, state, new_state, u, diag, v
     m = int(params[1])
     o_kind, o_c, o_K, o_D, o_phi, o_tf, o_tn, o_p, o_P, o_consts = _offsets(n, m)
     sign_mode = params[2] != 0.0
-    dt = t - state[0]
+    tau = t - state[0]                                       # time since the start, for f
+    dt = t - state[1]
     for i in range(n):
         c = params[o_c + i]
         e = q[i] - q_d[i]
         ed = qd[i] - qd_d[i]
-        f, fd = _forcing(int(params[o_kind + i]), t, c, state[1 + 2 * n + i], state[1 + 3 * n + i],
-                         state[1 + 4 * n + i], params[o_tn + i], params[o_tf + i])
-        integ = state[1 + n + i] + dt * state[1 + i]        # int_0^t s, forward rule
+        f, fd = _forcing(int(params[o_kind + i]), tau, c, state[2 + 2 * n + i], state[2 + 3 * n + i],
+                         state[2 + 4 * n + i], params[o_tn + i], params[o_tf + i])
+        integ = state[2 + n + i] + dt * state[2 + i]        # int_0^t s, forward rule
         s = ed + c * e - f                                   # (2)
         sigma = s + c * integ                                # (3)
         v[i] = qd_d[i] - c * e + f - c * integ
@@ -132,12 +135,13 @@ def gsmc_update(t, q, qd, q_d, qd_d, qdd_d, params, state, new_state, u, diag, v
         diag[0, i] = s
         diag[1, i] = sigma
         diag[2, i] = f
-        new_state[1 + i] = s
-        new_state[1 + n + i] = integ
-        new_state[1 + 2 * n + i] = state[1 + 2 * n + i]
-        new_state[1 + 3 * n + i] = state[1 + 3 * n + i]
-        new_state[1 + 4 * n + i] = state[1 + 4 * n + i]
-    new_state[0] = t
+        new_state[2 + i] = s
+        new_state[2 + n + i] = integ
+        new_state[2 + 2 * n + i] = state[2 + 2 * n + i]
+        new_state[2 + 3 * n + i] = state[2 + 3 * n + i]
+        new_state[2 + 4 * n + i] = state[2 + 4 * n + i]
+    new_state[0] = state[0]
+    new_state[1] = t
     two_link_regressor(q, qd, v, vd, params[o_consts:o_consts + 3], H)
     for i in range(n):
         model = 0.0
@@ -161,11 +165,19 @@ def _step_alloc(t, q, qd, q_d, qd_d, qdd_d, params, state):
     new_state = np.empty_like(state)
     u = np.empty(n)
     diag = np.empty((3, n))
+    finite = math.isfinite(t)
+    for i in range(n):
+        finite = finite and math.isfinite(q[i]) and math.isfinite(qd[i]) and math.isfinite(q_d[i]) \
+            and math.isfinite(qd_d[i]) and math.isfinite(qdd_d[i])
+    for i in range(state.size):
+        finite = finite and math.isfinite(state[i])
+    if not finite:
+        return u, new_state, diag, False
     v = np.empty(n)
     vd = np.empty(n)
     H = np.empty((n, m))
     gsmc_update(t, q, qd, q_d, qd_d, qdd_d, params, state, new_state, u, diag, v, vd, H)
-    return u, new_state, diag
+    return u, new_state, diag, True
 
 
 def _per_joint(owner, name, value, n, allowed, positive=True, zero_ok=False):
@@ -279,7 +291,7 @@ class SlidingModeController:
 
     @property
     def state_size(self) -> int:
-        return 1 + 5 * self.n
+        return 2 + 5 * self.n
 
     def init(self, t0, q_meas, qd_meas, reference) -> np.ndarray:
         """Controller state at the start: forcing built from e0 = q - q_d, de0 = qd - qd_d.
@@ -304,12 +316,23 @@ class SlidingModeController:
         -------
         u : ndarray, shape (n,)
             Torque command [N m].
-        new_state : ndarray, shape (1 + 5 n,)
+        new_state : ndarray, shape (2 + 5 n,)
         diag : ndarray, shape (3, n)
             Rows s, sigma, f.
         """
+        n = self.n
         q_d, qd_d, qdd_d = reference
-        return _step_alloc(float(t), q_meas, qd_meas, q_d, qd_d, qdd_d, self._packed, state)
+        arrays = (q_meas, qd_meas, q_d, qd_d, qdd_d)
+        if not all(type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n,) for a in arrays):
+            arrays = self._args(q_meas, qd_meas, reference)
+        if not (type(state) is np.ndarray and state.dtype == np.float64 and state.shape == (self.state_size,)):
+            raise ValueError(f"SlidingModeController.step: state must be the float array of shape ({self.state_size},) "
+                             f"that init() or step() returned, got {np.shape(state)}")
+        u, new_state, diag, ok = _step_alloc(float(t), *arrays, self._packed, state)
+        if not ok:
+            raise ValueError(f"SlidingModeController.step: t, q_meas, qd_meas, the reference and the state must be "
+                             f"finite (got t = {t}, q_meas = {fmt(q_meas)}, qd_meas = {fmt(qd_meas)})")
+        return u, new_state, diag
 
     def _args(self, q, qd, reference):
         n = self.n

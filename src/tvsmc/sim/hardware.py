@@ -181,34 +181,43 @@ def encoder_count(q, q_zero, delta):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _edge_time(q_edge, qa, qb, ta, tb, clock):
+    """Time at which the line (ta, qa) -> (tb, qb) crosses q_edge, on the timer's clock."""
+    te = ta + (q_edge - qa) / (qb - qa) * (tb - ta)
+    if clock > 0.0:
+        te = math.floor(te / clock) * clock
+    return te
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def tach_edges(qa, qb, ta, tb, q_zero, delta, clock, tach, i):
     """Record encoder edges crossed by joint i between sub-step samples (ta, qa) -> (tb, qb).
 
     ``tach`` rows: 0 count, 1 time of last edge, 2 last interval, 3 direction, 4 edges seen.
+    Only the last two edges of a sub-step matter to the reading, so the work is O(1) however
+    many edges were crossed. Edges of count boundary j lie at q_zero + (j + 1/2) delta.
     """
+    if not (math.isfinite(qa) and math.isfinite(qb)):
+        return
     ca = encoder_count(qa, q_zero, delta)
     cb = encoder_count(qb, q_zero, delta)
     if cb == ca:
         return
-    direction = 1.0 if cb > ca else -1.0
-    steps = int(abs(cb - ca))
-    for j in range(steps):
-        # edge between count ca + direction*j and the next: at q_zero + (c + 1/2 * dir) delta
-        cj = ca + direction * j
-        q_edge = q_zero + (cj + 0.5 * direction) * delta
-        frac = (q_edge - qa) / (qb - qa)
-        te = ta + frac * (tb - ta)
-        if clock > 0.0:
-            te = math.floor(te / clock) * clock
-        if direction != tach[3, i] and tach[3, i] != 0.0:
-            # reversal: the new edge is the one just crossed the other way, so the interval
-            # says nothing about speed (the rate passed through zero); start timing afresh
-            tach[4, i] = 1.0
-        else:
-            tach[2, i] = te - tach[1, i]
-            tach[4, i] += 1.0
-        tach[1, i] = te
-        tach[3, i] = direction
+    d = 1.0 if cb > ca else -1.0
+    te = _edge_time(q_zero + (cb - 0.5 * d) * delta, qa, qb, ta, tb, clock)  # the last edge crossed
+    if abs(cb - ca) >= 2.0:
+        # at least two edges in this sub-step, both in direction d: their interval is the reading
+        tach[2, i] = te - _edge_time(q_zero + (cb - 1.5 * d) * delta, qa, qb, ta, tb, clock)
+        tach[4, i] = max(tach[4, i], 1.0) + 2.0
+    elif d != tach[3, i] and tach[3, i] != 0.0:
+        # reversal: the new edge is the one just crossed the other way, so the interval says
+        # nothing about speed (the rate passed through zero); start timing afresh
+        tach[4, i] = 1.0
+    else:
+        tach[2, i] = te - tach[1, i]
+        tach[4, i] += 1.0
+    tach[1, i] = te
+    tach[3, i] = d
     tach[0, i] = cb
 
 

@@ -87,8 +87,9 @@ def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, ctrl
 
     Records every ``record_every``-th period into the ``rec_*`` arrays (first axis time).
     ``ext_tau`` has shape (N, n), or (0, n) for no external torque.
-    Returns (status, failed_step): status 0 = ok, 1 = non-finite torque, 2 = |q| or |qd|
-    beyond ``state_bound``, 3 = non-finite state; failed_step is the period index or -1.
+    Returns (status, failed_step, n_recorded): status 0 = ok, 1 = non-finite torque command,
+    2 = |q| or |qd| beyond ``state_bound``, 3 = non-finite state; failed_step is the period
+    index or -1; n_recorded the number of rows written (all finite).
     """
     n = q0.size
     N = ref_q.shape[0]
@@ -105,7 +106,7 @@ def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, ctrl
     vd = np.empty(n)
     H = np.empty((n, m))
     w = np.empty((10, n))
-    state = np.empty(1 + 5 * n)
+    state = np.empty(2 + 5 * n)
     delta = hw[0]
     mode = int(hw[1])
     clock = hw[2]
@@ -137,6 +138,10 @@ def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, ctrl
         # 2. control (6)
         gsmc_update(t, qm, qdm, ref_q[k], ref_qd[k], ref_qdd[k], ctrl, state, state, u_cmd, diag, v, vd, H)
         # 3. actuate
+        for i in range(n):
+            if not math.isfinite(u_cmd[i]):
+                return 1, k, r
+            ext[i] = ext_tau[k, i] if ext_tau.shape[0] > 0 else 0.0
         apply_actuator(u_cmd, hw, u)
         if k % record_every == 0:
             rec_t[r] = t
@@ -151,22 +156,18 @@ def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, ctrl
                 rec_diag[r, 1, i] = diag[1, i]
                 rec_diag[r, 2, i] = diag[2, i]
             r += 1
-        for i in range(n):
-            if not math.isfinite(u_cmd[i]):
-                return 1, k
-            ext[i] = ext_tau[k, i] if ext_tau.shape[0] > 0 else 0.0
-        # 4. plant, RK4 with zero-order-hold torque
+        # 4. plant, RK4 with zero-order-hold torque; the state is checked after every sub-step
         for j in range(substeps):
             for i in range(n):
                 q_prev_sub[i] = q[i]
             _rk4(q, qd, u, ext, h, p_true, consts, hw, w)
+            for i in range(n):
+                if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
+                    return 3, k, r
+                if abs(q[i]) > state_bound or abs(qd[i]) > state_bound:
+                    return 2, k, r
             if mode == 2:
                 ta = t + j * h
                 for i in range(n):
                     tach_edges(q_prev_sub[i], q[i], ta, ta + h, q0[i], delta, clock, tach, i)
-        for i in range(n):
-            if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
-                return 3, k
-            if abs(q[i]) > state_bound or abs(qd[i]) > state_bound:
-                return 2, k
-    return 0, -1
+    return 0, -1, r

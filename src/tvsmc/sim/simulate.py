@@ -166,15 +166,11 @@ def _run(ex: Experiment, record_every: int, reuse: bool = False):
     N = q_d.shape[0]
     R = (N + record_every - 1) // record_every
     rec = _records(R, n, reuse)
-    code, step = run_closed_loop(cfg.Ts, cfg.substeps, cfg.q0, cfg.qd0, q_d, qd_d, qdd_d, ext, ex.controller.packed,
+    code, step, keep = run_closed_loop(cfg.Ts, cfg.substeps, cfg.q0, cfg.qd0, q_d, qd_d, qdd_d, ext, ex.controller.packed,
                                  ex.plant.parameters, ex.plant.consts, ex.hardware.packed(), cfg.state_bound,
                                  record_every, rec["t"], rec["q"], rec["qd"], rec["q_meas"], rec["qd_meas"],
                                  rec["u_cmd"], rec["u"], rec["diag"])
-    if code == 0:
-        status, keep = "ok", R
-    else:
-        status = f"{STATUS[code]} at step {step} (t = {step * cfg.Ts:.6g} s)"
-        keep = step // record_every + 1
+    status = "ok" if code == 0 else f"{STATUS[code]} at step {step} (t = {step * cfg.Ts:.6g} s)"
     sl = slice(0, keep)
     qd_ref = q_d[::record_every][sl]
     out = {k: v[sl] for k, v in rec.items()}
@@ -186,10 +182,11 @@ def _config_dict(ex: Experiment) -> dict:
             "hardware": ex.hardware, "config": ex.config}
 
 
-def _to_result(ex: Experiment, status: str, rec: dict, q_d: np.ndarray, every: int = 1) -> SimulationResult:
-    """Build the frozen result from record arrays (copies, decimated by ``every``)."""
-    r = {k: np.array(v[::every]) for k, v in rec.items()}
-    q_d = np.array(q_d[::every])
+def _to_result(ex: Experiment, status: str, rec: dict, q_d: np.ndarray, every: int = 1,
+               copy: bool = False) -> SimulationResult:
+    """Build the frozen result from record arrays, decimated by ``every`` (copied if asked or decimated)."""
+    r = {k: np.array(v[::every]) if copy or every > 1 else v for k, v in rec.items()}
+    q_d = np.array(q_d[::every]) if copy or every > 1 else q_d
     diag = r["diag"]
     return SimulationResult(t=r["t"], q=r["q"], qd=r["qd"], q_meas=r["q_meas"], qd_meas=r["qd_meas"], q_d=q_d,
                             e=r["q"] - q_d, u_cmd=r["u_cmd"], u=r["u"], s=diag[:, 0], sigma=diag[:, 1], f=diag[:, 2],
@@ -224,7 +221,7 @@ def _member(ex: Experiment, keep: str, record_every: int, T: float) -> BatchResu
     try:
         status, rec, q_d = _run(ex, 1, reuse=True)
         mets = result_metrics(rec["t"], rec["q"] - q_d, rec["u"], rec["diag"][:, 1], T) if status == "ok" else None
-        res = _to_result(ex, status, rec, q_d, record_every) if keep == "trajectories" else None
+        res = _to_result(ex, status, rec, q_d, record_every, copy=True) if keep == "trajectories" else None
         return BatchResult(ex.label, status, mets, res)
     except Exception as exc:  # a failed member must not lose the others' results
         return BatchResult(ex.label, f"error: {type(exc).__name__}: {exc}", None)
