@@ -85,7 +85,10 @@ def _run(scns, args) -> int:
         print(json.dumps(summary(outcomes)))
     else:
         _print_text(outcomes, args.out, elapsed)
-    return 0 if all(o.passed for o in outcomes) else 1
+    failed = [f"{o.name}/{c.label}: {c.status}" for o in outcomes for c in o.cases if c.status != "ok"]
+    for line in failed:
+        print(f"tvsmc: case did not finish: {line}", file=sys.stderr)
+    return 0 if all(o.passed for o in outcomes) and not failed else 1
 
 
 def _print_text(outcomes, out, elapsed: float) -> None:

@@ -16,6 +16,13 @@ __all__ = ["main"]
 def _cmd_design(args: argparse.Namespace) -> int:
     from . import design as dz
 
+    if args.plot:
+        from .plotting import figure_format
+
+        try:
+            figure_format(args.plot)
+        except ValueError as exc:
+            raise ValueError(f"design: --plot: {exc}") from None
     if args.max_error_accel is not None:
         if args.tn:
             raise ValueError("design: give either --tn (forward design) or --max-error-accel (inverse design), not both")

@@ -14,9 +14,9 @@ from typing import Any
 
 from .plants import TwoLinkArm
 from .sim import Hardware
+from .sim.simulate import MAX_SUBSTEPS, PAPER_TS
 
 N_JOINTS = 2
-_PAPER_TS = 0.08192e-3
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,8 +98,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "simulation": {
         "T": _f(1.0, "horizon of each run", "s", lo=0, lo_open=True),
-        "Ts": _f(_PAPER_TS, "control period (the paper's 12.2 kHz)", "s", lo=0, lo_open=True),
-        "substeps": _f(1, "RK4 sub-steps of the plant per control period", lo=1, kind="int"),
+        "Ts": _f(PAPER_TS, "control period (the paper's 12.2 kHz)", "s", lo=0, lo_open=True),
+        "substeps": _f(1, "RK4 sub-steps of the plant per control period", lo=1, hi=MAX_SUBSTEPS, kind="int"),
         "q0": _f([-math.pi / 2, 0.0], "initial joint angles (arm hanging down)", "rad", kind="joint"),
         "qd0": _f([0.0, 0.0], "initial joint rates", "rad/s", kind="joint"),
         "state_bound": _f(1e3, "a run whose |q| or |qd| exceeds this stops as diverged", "rad, rad/s",
@@ -114,7 +114,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "counts_per_rev": _f(_HW.counts_per_rev, "encoder counts per revolution after quadrature "
                              "(false: exact angles, then velocity must be 'ideal')", lo=1, kind="int", allow_false=True),
         "velocity": Key("str", _HW.velocity, "how joint rates are measured", choices=("tachometer", "difference", "ideal")),
-        "tach_clock_hz": _f(_HW.tach_clock_hz, "clock of the tachometer's pulse timer (0: exact timing)", "Hz", lo=0),
+        "tach_clock_hz": _f(_HW.tach_clock_hz, "clock of the tachometer's pulse timer (0: exact timing; otherwise at least 1e5)", "Hz", lo=0),
         "tach_timeout": _f(_HW.tach_timeout, "time without an encoder edge after which the tachometer reads 0",
                            "s", lo=0, lo_open=True),
         "dac_bits": _f(_HW.dac_bits, "resolution of the torque DAC (false: unquantised)", lo=2, hi=32, kind="int",
@@ -225,7 +225,7 @@ CLAIM_SCHEMA: dict[str, dict[str, Key]] = {
     },
     "finite_time": {
         "cases": Key("list_str", None, "ideal cases checked", required=True),
-        "tol": _f(1e-9, "|e(tf)| and max |e| over [tf, T] must not exceed this", "rad", lo=0),
+        "tol": _f(1e-9, "|e(tf)| (closed form) and max |e| over [tf, T] of the ODE solved numerically must not exceed this", "rad", lo=0),
     },
     "contour_error": {
         "cases": Key("list_str", None, "circle cases checked", required=True),

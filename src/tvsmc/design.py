@@ -158,7 +158,10 @@ def min_terminal_time(c, e0, de0, max_error_accel, tn_ratio: float = 0.5, tf_max
             f"{owner}: no terminal time tf <= tf_max = {tf_max} s meets max_error_accel = {A} rad/s^2 "
             f"(peak |e''| is still {best:.6g} rad/s^2 at tf = {tf_max} s); raise the bound or tf_max"
         )
-    tf = float(grid[0]) if i == 0 else _bisect(peak_of, float(grid[i - 1]), float(grid[i]), A, xtol)
+    if i == 0:  # peak |e''| grows without bound as tf -> 0: bisect towards 0
+        tf = _bisect(lambda x: peak_of(x) if x > 0 else np.inf, 0.0, float(grid[0]), A, min(xtol, 1e-3 * float(grid[0])))
+    else:
+        tf = _bisect(peak_of, float(grid[i - 1]), float(grid[i]), A, xtol)
     return design(c, e0, de0, tf, r * tf)
 
 

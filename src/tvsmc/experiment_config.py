@@ -238,6 +238,9 @@ def _build_ideal(kp, s: dict):
             raise _bad(kp("ideal", "tn", "tf", "tn_ratio"), tn, f"satisfy 0 < tn < tf (ideal.tf = {d['tf']:g}) [s]")
         fn = _wrap(kp("ideal"), lambda: TimeVaryingForcing(d["c"], d["e0"], d["de0"], d["tf"], tn))
         return fn, d["tf"], tn
+    if kind == "none" and d["de0"] + d["c"] * d["e0"] != 0.0:
+        raise _bad(kp("ideal", "forcing"), kind, "be 'exponential' or 'time_varying' here: conventional SMC has an "
+                   f"ideal sliding response only when s(0) = de0 + c e0 = 0 (here {d['de0'] + d['c'] * d['e0']:g})")
     cls = ExponentialForcing if kind == "exponential" else ZeroForcing
     return _wrap(kp("ideal"), lambda: cls(d["c"], d["e0"], d["de0"])), None, None
 
@@ -405,6 +408,8 @@ def load_scenario(path_or_text: str | Path, source: str | None = None) -> Scenar
         src = source or str(path)
         try:
             text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{path}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
         except OSError as exc:
             raise ValueError(f"{src}: cannot read the file: {exc.strerror or exc}") from None
     try:

@@ -20,9 +20,21 @@ from ._io import atomic_write  # noqa: E402
 __all__ = ["plot_ideal", "plot_results", "plot_circle", "save_figure"]
 
 
+def figure_format(path: str | os.PathLike) -> str:
+    """The image format named by ``path``'s suffix; ``ValueError`` if matplotlib cannot write it."""
+    fmt = os.path.splitext(os.fspath(path))[1].lstrip(".").lower()
+    supported = plt.figure().canvas.get_supported_filetypes()
+    plt.close("all")
+    if fmt not in supported:
+        raise ValueError(f"figure file {os.fspath(path)!r} has suffix {('.' + fmt) if fmt else '(none)'}: "
+                         f"must be one of {', '.join('.' + k for k in sorted(supported))}")
+    return fmt
+
+
 def save_figure(fig, path: str | os.PathLike, dpi: int = 130) -> None:
-    """Save ``fig`` to ``path`` (format from the suffix) atomically."""
-    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight"))
+    """Save ``fig`` to ``path`` atomically, in the format its suffix names."""
+    fmt = figure_format(path)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight"))
 
 
 def plot_ideal(forcings: Sequence, labels: Sequence[str], T: float = 1.0, zoom: float | None = None):

@@ -73,7 +73,7 @@ class CaseOutcome:
         Per joint: metric name -> float or None (see :data:`JOINT_METRICS`).
     extras : dict
         Case-level values: ``contour_max_after``, ``contour_iae`` [m, m s] (circle);
-        ``e_after_tf`` (max |e| over [tf, T]), ``peak_f`` (ideal).
+        ``e_after_tf`` (max |e| over [tf, T] of the ODE solved numerically), ``peak_f`` (ideal).
     result : SimulationResult or None
         The full run (closed loop) for the figures.
     """
@@ -149,6 +149,29 @@ def _closed_loop_outcome(case, br, T: float) -> CaseOutcome:
     return CaseOutcome(case.label, case.forcing, case.tf, case.tn, case.payload, "ok", joints, extras, res)
 
 
+def _ode_error_after(fn, tf: float, T: float) -> float:
+    """max |e| over [tf, T] of the sliding motion e' = -c e + f solved numerically.
+
+    An independent route to the finite-time claim: the closed form is exactly zero after tf by
+    construction, so the evidence comes from scipy.integrate.solve_ivp (DOP853, rtol 1e-12,
+    atol 1e-14) of the ODE driven by the forcing function alone, from e(0) = e0.
+    """
+    from scipy.integrate import solve_ivp
+
+    c = float(fn.c)
+    breaks = [0.0, *[b for b in fn.breakpoints() if 0.0 < b < T], T] if hasattr(fn, "breakpoints") else [0.0, T]
+    e = float(fn.e0)
+    worst = 0.0
+    for a, b in zip(breaks[:-1], breaks[1:]):
+        t_eval = np.linspace(a, b, 201) if b > tf else None
+        sol = solve_ivp(lambda s, y: -c * y + float(fn.value(s)), (a, b), [e], method="DOP853", rtol=1e-12,
+                        atol=1e-14, t_eval=t_eval, dense_output=False)
+        if t_eval is not None:
+            worst = max(worst, float(np.max(np.abs(sol.y[0][sol.t >= tf]))))
+        e = float(sol.y[0, -1])
+    return worst
+
+
 def _ideal_outcome(case, T_override: float | None) -> CaseOutcome:
     d, mset = case.settings["ideal"], case.settings["metrics"]
     fn = case.ideal
@@ -164,8 +187,7 @@ def _ideal_outcome(case, T_override: float | None) -> CaseOutcome:
              "max_sigma": None}
     extras = {"peak_f": _num(np.max(np.abs(fn.value(t))))}
     if case.tf is not None and case.tf <= T:
-        tt = np.concatenate([[case.tf], t[t >= case.tf]])
-        extras["e_after_tf"] = _num(np.max(np.abs(fn.error(tt))))
+        extras["e_after_tf"] = _num(_ode_error_after(fn, case.tf, T))
     return CaseOutcome(case.label, case.forcing, case.tf, case.tn, None, "ok", (joint,), extras, None)
 
 

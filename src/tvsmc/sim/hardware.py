@@ -64,7 +64,7 @@ class Hardware:
     velocity : {"tachometer", "difference", "ideal"}
         How joint rates are measured (see module notes).
     tach_clock_hz : float
-        Clock of the pulse timer [Hz] (default 10 MHz); 0 times edges exactly.
+        Clock of the pulse timer [Hz] (default 10 MHz, at least 100 kHz); 0 times edges exactly.
     tach_timeout : float
         Time without an edge after which the tachometer reports 0 [s] (default 0.02 s).
     dac_bits : int or None
@@ -107,8 +107,11 @@ class Hardware:
             raise ValueError(f"{o}: velocity = {self.velocity!r} needs an encoder: set counts_per_rev or use velocity = 'ideal'")
         for name in ("tach_clock_hz", "tach_timeout", "friction_velocity"):
             val = float(as_float_array(o, name, getattr(self, name)))
-            require(val >= 0 if name == "tach_clock_hz" else val > 0, o, name, val,
-                    "be >= 0 (0 = exact timing)" if name == "tach_clock_hz" else "be > 0")
+            if name == "tach_clock_hz":
+                require((val == 0) | (val >= 1e5), o, name, val,
+                        "be 0 (exact timing) or >= 1e5 Hz (the timer must resolve encoder pulses well within a period)")
+            else:
+                require(val > 0, o, name, val, "be > 0")
             object.__setattr__(self, name, val)
         if self.dac_bits is not None:
             if not isinstance(self.dac_bits, (int, np.integer)) or not 2 <= self.dac_bits <= 32:

@@ -23,6 +23,8 @@ from .result import SimulationResult, result_metrics
 __all__ = ["SimulationConfig", "Experiment", "BatchResult", "simulate", "simulate_batch"]
 
 PAPER_TS = 0.08192e-3  # the paper's control period [s] (about 12.2 kHz)
+MAX_PERIODS = 100_000_000  # a run's record must fit in memory: 1e8 periods is about 14 GB of records
+MAX_SUBSTEPS = 10_000
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,12 +34,12 @@ class SimulationConfig:
     Parameters
     ----------
     T : float
-        Horizon [s] (default 1). The run has ceil(T / Ts) + 1 control periods, so the record
-        covers [0, T].
+        Horizon [s] (default 1). The run has ceil(T / Ts) + 1 control periods (at most 1e8), so
+        the record covers [0, T].
     Ts : float
         Control period [s] (default 0.08192 ms, the paper's 12.2 kHz).
     substeps : int
-        RK4 sub-steps per control period (default 1).
+        RK4 sub-steps per control period (default 1, at most 10,000).
     q0, qd0 : ndarray, shape (n,)
         Initial state (default at rest, hanging down: (-pi/2, 0)).
     state_bound : float
@@ -71,6 +73,10 @@ class SimulationConfig:
         object.__setattr__(self, "q0", q0)
         object.__setattr__(self, "qd0", qd0)
         require(self.Ts < self.T, o, "Ts", self.Ts, f"be < T = {self.T}")
+        require(self.substeps <= MAX_SUBSTEPS, o, "substeps", self.substeps, f"be <= {MAX_SUBSTEPS}")
+        periods = self.T / self.Ts
+        require(periods <= MAX_PERIODS, o, "Ts", self.Ts,
+                f"give at most {MAX_PERIODS:.0e} control periods over T = {self.T} s (T / Ts = {periods:.3g})")
 
     @property
     def n_periods(self) -> int:
