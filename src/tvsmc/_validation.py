@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["as_float_array", "require", "fmt"]
+__all__ = ["as_float_array", "require", "fmt", "per_joint"]
 
 
 def fmt(value) -> str:
@@ -57,3 +57,17 @@ def require(ok, owner: str, name: str, value, allowed: str) -> None:
     """
     if not np.all(ok):
         raise ValueError(f"{owner}: {name} = {fmt(value)} is invalid: must {allowed}")
+
+
+def per_joint(owner: str, name: str, value, n: int, ok, allowed: str) -> np.ndarray:
+    """A scalar or shape-(n,) value as a finite float array of shape (n,) with ``ok(arr)`` true.
+
+    ``ok`` is a predicate on the array (e.g. ``lambda a: a > 0``); ``allowed`` says it in words.
+    """
+    arr = as_float_array(owner, name, value)
+    try:
+        arr = np.broadcast_to(arr, (n,)).astype(float)
+    except ValueError:
+        raise ValueError(f"{owner}: {name} has shape {arr.shape}, expected a scalar or shape ({n},)") from None
+    require(ok(arr), owner, name, arr, allowed)
+    return arr

@@ -311,7 +311,7 @@ def _figure(outcome: ScenarioOutcome):
         return fig
     ok = [(c, sc) for c, sc in zip(outcome.cases, scn.cases) if c.result is not None and len(c.result.t) > 1]
     k = scn.cases[0].settings["simulation"]["record_every"]
-    res = [_decimate(c.result, k) for c, _ in ok]
+    res = [c.result.decimate(k) for c, _ in ok]
     labels = [c.label for c, _ in ok]
     ref = scn.cases[0].experiment.reference
     if isinstance(ref, CircleReference):
@@ -321,14 +321,6 @@ def _figure(outcome: ScenarioOutcome):
     else:
         fig, _ = plotting.plot_results(res, labels, t_torque=pl["t_torque"], t_error=pl["t_error"], title=scn.title)
     return fig
-
-
-def _decimate(r: SimulationResult, k: int) -> SimulationResult:
-    if k == 1:
-        return r
-    sl = slice(None, None, k)
-    return SimulationResult(r.t[sl], r.q[sl], r.qd[sl], r.q_meas[sl], r.qd_meas[sl], r.q_d[sl], r.e[sl], r.u_cmd[sl],
-                            r.u[sl], r.s[sl], r.sigma[sl], r.f[sl], r.status, r.config)
 
 
 def _case_record(c: CaseOutcome, full: bool) -> dict:

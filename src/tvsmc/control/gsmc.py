@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .._validation import as_float_array, fmt, require
+from .._validation import as_float_array, fmt, per_joint, require
 from ..forcing.exponential import rea_state
 from ..forcing.time_varying import tv_alpha, tv_state
 from ..forcing.zero import zero_state
@@ -180,17 +180,6 @@ def _step_alloc(t, q, qd, q_d, qd_d, qdd_d, params, state):
     return u, new_state, diag, True
 
 
-def _per_joint(owner, name, value, n, allowed, positive=True, zero_ok=False):
-    arr = as_float_array(owner, name, value)
-    try:
-        arr = np.broadcast_to(arr, (n,)).astype(float)
-    except ValueError:
-        raise ValueError(f"{owner}: {name} has shape {arr.shape}, expected a scalar or shape ({n},)") from None
-    if positive:
-        require(arr >= 0 if zero_ok else arr > 0, owner, name, arr, allowed)
-    return arr
-
-
 @dataclass(frozen=True, slots=True)
 class SlidingModeController:
     """GSMC sliding controller (6) with a forcing function per joint (Lu, Chiu, Chen 2010).
@@ -254,13 +243,15 @@ class SlidingModeController:
             raise ValueError(f"{owner}: forcing = {self.forcing!r} is invalid: must be one of {sorted(FORCING_KINDS)}")
         if self.switching not in SWITCHING:
             raise ValueError(f"{owner}: switching = {self.switching!r} is invalid: must be one of {sorted(SWITCHING)}")
-        c = _per_joint(owner, "c", self.c, n, "be > 0 [1/s]")
-        K = _per_joint(owner, "K", self.K, n, "be > 0")
-        D = _per_joint(owner, "D", self.D, n, "be >= 0 [N m]", zero_ok=True)
-        phi = _per_joint(owner, "phi", self.phi, n, "be >= 0 (0 = sign function)", zero_ok=True)
-        tf = _per_joint(owner, "tf", self.tf, n, "be > 0 [s]")
-        tn = _per_joint(owner, "tn", self.tn, n, "be > 0 [s]")
-        if self.forcing == "time_varying":
+        c = per_joint(owner, "c", self.c, n, lambda a: a > 0, "be > 0 [1/s]")
+        K = per_joint(owner, "K", self.K, n, lambda a: a > 0, "be > 0")
+        D = per_joint(owner, "D", self.D, n, lambda a: a >= 0, "be >= 0 [N m]")
+        phi = per_joint(owner, "phi", self.phi, n, lambda a: a >= 0, "be >= 0 (0 = sign function)")
+        # tf and tn shape only the time-varying forcing; for the others they are carried, unused
+        tv = self.forcing == "time_varying"
+        tf = per_joint(owner, "tf", self.tf, n, (lambda a: a > 0) if tv else np.isfinite, "be > 0 [s]")
+        tn = per_joint(owner, "tn", self.tn, n, (lambda a: a > 0) if tv else np.isfinite, "be > 0 [s]")
+        if tv:
             require(tn < tf, owner, "tn", tn, f"satisfy 0 < tn < tf (tf = {fmt(tf)})")
         if isinstance(self.P, dict):
             unknown = sorted(set(self.P) - set(names))

@@ -35,21 +35,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .._validation import as_float_array, require
+from .._validation import as_float_array, per_joint, require
 
 __all__ = ["Hardware", "VELOCITY_MODES"]
 
 VELOCITY_MODES = {"ideal": 0, "difference": 1, "tachometer": 2}
-
-
-def _joint(owner, name, value, n, allowed, cond):
-    arr = as_float_array(owner, name, value)
-    try:
-        arr = np.broadcast_to(arr, (n,)).astype(float)
-    except ValueError:
-        raise ValueError(f"{owner}: {name} has shape {arr.shape}, expected a scalar or shape ({n},)") from None
-    require(cond(arr), owner, name, arr, allowed)
-    return arr
 
 
 @dataclass(frozen=True, slots=True)
@@ -119,9 +109,9 @@ class Hardware:
             if self.torque_limit is None:
                 raise ValueError(f"{o}: dac_bits needs torque_limit (the DAC spans +-torque_limit)")
         if self.torque_limit is not None:
-            object.__setattr__(self, "torque_limit", _joint(o, "torque_limit", self.torque_limit, n, "be > 0 [N m]", lambda a: a > 0))
-        object.__setattr__(self, "coulomb", _joint(o, "coulomb", self.coulomb, n, "be >= 0 [N m]", lambda a: a >= 0))
-        object.__setattr__(self, "viscous", _joint(o, "viscous", self.viscous, n, "be >= 0 [N m s/rad]", lambda a: a >= 0))
+            object.__setattr__(self, "torque_limit", per_joint(o, "torque_limit", self.torque_limit, n, lambda a: a > 0, "be > 0 [N m]"))
+        object.__setattr__(self, "coulomb", per_joint(o, "coulomb", self.coulomb, n, lambda a: a >= 0, "be >= 0 [N m]"))
+        object.__setattr__(self, "viscous", per_joint(o, "viscous", self.viscous, n, lambda a: a >= 0, "be >= 0 [N m s/rad]"))
 
     @classmethod
     def ideal(cls, n: int = 2) -> "Hardware":

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -78,6 +78,15 @@ class SimulationResult:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    def decimate(self, k: int) -> "SimulationResult":
+        """Every k-th sample (a new result sharing memory with this one; k = 1 returns self)."""
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
+            raise ValueError(f"SimulationResult.decimate: k = {k!r} is invalid: must be an integer >= 1")
+        if k == 1:
+            return self
+        arrays = {f.name: getattr(self, f.name)[::k] for f in fields(self) if f.name not in ("status", "config")}
+        return replace(self, **arrays)
 
     def metrics(self, T: float = 1.0, fraction: float = 0.05) -> dict[str, np.ndarray]:
         """Per-joint metrics (:func:`result_metrics`)."""
