@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
+from numba.core.errors import TypingError
 
 from .._validation import as_float_array, fmt, per_joint, require
 from ..forcing.exponential import rea_state
@@ -160,11 +161,15 @@ def gsmc_update(t, q, qd, q_d, qd_d, qdd_d, params, state, new_state, u, diag, v
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _step_alloc(t, q, qd, q_d, qd_d, qdd_d, params, state):
-    n = q.size
+    """Checked, allocating step: returns (u, new_state, diag, code); code 0 ok, 1 shape, 2 not finite."""
+    n = int(params[0])
     m = int(params[1])
     new_state = np.empty_like(state)
     u = np.empty(n)
     diag = np.empty((3, n))
+    if q.shape != (n,) or qd.shape != (n,) or q_d.shape != (n,) or qd_d.shape != (n,) or qdd_d.shape != (n,) \
+            or state.shape != (2 + 5 * n,):
+        return u, new_state, diag, 1
     finite = math.isfinite(t)
     for i in range(n):
         finite = finite and math.isfinite(q[i]) and math.isfinite(qd[i]) and math.isfinite(q_d[i]) \
@@ -172,12 +177,12 @@ def _step_alloc(t, q, qd, q_d, qd_d, qdd_d, params, state):
     for i in range(state.size):
         finite = finite and math.isfinite(state[i])
     if not finite:
-        return u, new_state, diag, False
+        return u, new_state, diag, 2
     v = np.empty(n)
     vd = np.empty(n)
     H = np.empty((n, m))
     gsmc_update(t, q, qd, q_d, qd_d, qdd_d, params, state, new_state, u, diag, v, vd, H)
-    return u, new_state, diag, True
+    return u, new_state, diag, 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -311,16 +316,17 @@ class SlidingModeController:
         diag : ndarray, shape (3, n)
             Rows s, sigma, f.
         """
-        n = self.n
         q_d, qd_d, qdd_d = reference
-        arrays = (q_meas, qd_meas, q_d, qd_d, qdd_d)
-        if not all(type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n,) for a in arrays):
-            arrays = self._args(q_meas, qd_meas, reference)
-        if not (type(state) is np.ndarray and state.dtype == np.float64 and state.shape == (self.state_size,)):
+        try:
+            u, new_state, diag, code = _step_alloc(float(t), q_meas, qd_meas, q_d, qd_d, qdd_d, self._packed, state)
+        except TypingError:  # lists or other array-likes: convert (and check) once, then run
+            args = self._args(q_meas, qd_meas, reference)
+            u, new_state, diag, code = _step_alloc(float(t), *args, self._packed, np.asarray(state, dtype=float))
+        if code == 1:
+            self._args(q_meas, qd_meas, reference)  # names the argument with the wrong shape
             raise ValueError(f"SlidingModeController.step: state must be the float array of shape ({self.state_size},) "
-                             f"that init() or step() returned, got {np.shape(state)}")
-        u, new_state, diag, ok = _step_alloc(float(t), *arrays, self._packed, state)
-        if not ok:
+                             f"that init() or step() returned, got shape {np.shape(state)}")
+        if code == 2:
             raise ValueError(f"SlidingModeController.step: t, q_meas, qd_meas, the reference and the state must be "
                              f"finite (got t = {t}, q_meas = {fmt(q_meas)}, qd_meas = {fmt(qd_meas)})")
         return u, new_state, diag
