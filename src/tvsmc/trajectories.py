@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tvsmc._validation import as_float_array, fmt, require
+from tvsmc.plants.two_link import two_link_fk
 
 __all__ = ["Reference", "StepReference", "CircleReference", "TrajectoryReference", "two_link_fk",
            "quintic_coefficients"]
@@ -153,26 +154,6 @@ class TrajectoryReference(Reference):
                 raise ValueError(f"TrajectoryReference: {name}(t) returned shape {a.shape} for t of "
                                  f"shape {t.shape}; expected {t.shape + (self.n,)}")
         return out
-
-
-def two_link_fk(q, l1: float, l2: float) -> np.ndarray:
-    """Tip position of the two-link arm of paper.md section 5.
-
-    Parameters
-    ----------
-    q : array_like, shape (..., 2)
-        Joint angles in rad: q1 from the +x axis, q2 relative to link 1.
-    l1, l2 : float
-        Link lengths in m.
-
-    Returns
-    -------
-    p : ndarray, shape (..., 2)
-        ``(l1 cos q1 + l2 cos(q1 + q2), l1 sin q1 + l2 sin(q1 + q2))`` in m.
-    """
-    q = np.asarray(q, dtype=float)
-    q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
-    return np.stack([l1 * np.cos(q1) + l2 * np.cos(q12), l1 * np.sin(q1) + l2 * np.sin(q12)], axis=-1)
 
 
 def _two_link_ik(phi, p, pd, pdd, l1, l2, sign):

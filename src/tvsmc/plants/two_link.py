@@ -25,6 +25,7 @@ from tvsmc.plants.base import Manipulator, as_joint_array
 __all__ = [
     "TwoLinkArm",
     "two_link_accel",
+    "two_link_fk",
     "two_link_inverse_dynamics",
     "two_link_mass",
     "two_link_regressor",
@@ -301,9 +302,28 @@ class TwoLinkArm(Manipulator):
         >>> TwoLinkArm().forward_kinematics([-np.pi / 2, 0.0]).round(3)
         array([ 0.   , -0.222])
         """
-        q = _planar_angles(q)
-        q12 = q[..., 0] + q[..., 1]
-        return self.elbow_position(q) + self.l2 * np.stack([np.cos(q12), np.sin(q12)], -1)
+        return two_link_fk(_planar_angles(q), self.l1, self.l2)
+
+
+def two_link_fk(q, l1: float, l2: float) -> np.ndarray:
+    """Tip position of the two-link arm of paper.md section 5.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles in rad: q1 from the +x axis, q2 relative to link 1.
+    l1, l2 : float
+        Link lengths in m.
+
+    Returns
+    -------
+    p : ndarray, shape (..., 2)
+        ``(l1 cos q1 + l2 cos(q1 + q2), l1 sin q1 + l2 sin(q1 + q2))`` in m.
+    """
+    q = np.asarray(q, dtype=float)
+    q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
+    return np.stack([l1 * np.cos(q1) + l2 * np.cos(q12), l1 * np.sin(q1) + l2 * np.sin(q12)], axis=-1)
+
 
 
 # The dynamics methods document themselves through the base class's docstrings.
