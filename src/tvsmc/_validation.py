@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["as_float_array", "require", "fmt", "per_joint"]
+__all__ = ["as_float_array", "require", "fmt", "per_joint", "require_int"]
 
 
 def fmt(value) -> str:
@@ -71,3 +71,14 @@ def per_joint(owner: str, name: str, value, n: int, ok, allowed: str) -> np.ndar
         raise ValueError(f"{owner}: {name} has shape {arr.shape}, expected a scalar or shape ({n},)") from None
     require(ok(arr), owner, name, arr, allowed)
     return arr
+
+
+def require_int(owner: str, name: str, value, lo: int = 1, hi: int | None = None, or_none: bool = False) -> None:
+    """Raise ``ValueError`` unless ``value`` is an integer (not a bool) in [lo, hi] (or None if allowed)."""
+    if or_none and value is None:
+        return
+    ok = not isinstance(value, bool) and isinstance(value, (int, np.integer)) and value >= lo \
+        and (hi is None or value <= hi)
+    if not ok:
+        span = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise ValueError(f"{owner}: {name} = {value!r} is invalid: must be an integer {span}{' or None' if or_none else ''}")

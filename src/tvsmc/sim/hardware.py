@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .._validation import as_float_array, per_joint, require
+from .._validation import as_float_array, per_joint, require, require_int
 
 __all__ = ["Hardware", "VELOCITY_MODES"]
 
@@ -86,11 +86,8 @@ class Hardware:
     def __post_init__(self) -> None:
         o = "Hardware"
         n = self.n
-        if not isinstance(n, (int, np.integer)) or n < 1:
-            raise ValueError(f"{o}: n = {n!r} is invalid: must be an integer >= 1")
-        if self.counts_per_rev is not None:
-            if not isinstance(self.counts_per_rev, (int, np.integer)) or self.counts_per_rev < 1:
-                raise ValueError(f"{o}: counts_per_rev = {self.counts_per_rev!r} is invalid: must be an integer >= 1 or None")
+        require_int(o, "n", n)
+        require_int(o, "counts_per_rev", self.counts_per_rev, or_none=True)
         if self.velocity not in VELOCITY_MODES:
             raise ValueError(f"{o}: velocity = {self.velocity!r} is invalid: must be one of {sorted(VELOCITY_MODES)}")
         if self.velocity != "ideal" and self.counts_per_rev is None:
@@ -103,9 +100,8 @@ class Hardware:
             else:
                 require(val > 0, o, name, val, "be > 0")
             object.__setattr__(self, name, val)
+        require_int(o, "dac_bits", self.dac_bits, 2, 32, or_none=True)
         if self.dac_bits is not None:
-            if not isinstance(self.dac_bits, (int, np.integer)) or not 2 <= self.dac_bits <= 32:
-                raise ValueError(f"{o}: dac_bits = {self.dac_bits!r} is invalid: must be an integer in [2, 32] or None")
             if self.torque_limit is None:
                 raise ValueError(f"{o}: dac_bits needs torque_limit (the DAC spans +-torque_limit)")
         if self.torque_limit is not None:

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from .. import metrics as mt
+from .._validation import require_int
 
 __all__ = ["SimulationResult", "result_metrics", "METRIC_NAMES"]
 
@@ -81,8 +82,7 @@ class SimulationResult:
 
     def decimate(self, k: int) -> "SimulationResult":
         """Every k-th sample (a new result sharing memory with this one; k = 1 returns self)."""
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
-            raise ValueError(f"SimulationResult.decimate: k = {k!r} is invalid: must be an integer >= 1")
+        require_int("SimulationResult.decimate", "k", k)
         if k == 1:
             return self
         arrays = {f.name: getattr(self, f.name)[::k] for f in fields(self) if f.name not in ("status", "config")}

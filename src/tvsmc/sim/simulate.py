@@ -11,7 +11,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .._validation import as_float_array, require
+from .._validation import as_float_array, require, require_int
 from ..control.gsmc import SlidingModeController, _check_mass_matrix
 from ..plants.base import Manipulator
 from ..plants.two_link import TwoLinkArm
@@ -63,9 +63,7 @@ class SimulationConfig:
             require(val > 0, o, name, val, "be > 0")
             object.__setattr__(self, name, val)
         for name in ("substeps", "record_every"):
-            val = getattr(self, name)
-            if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < 1:
-                raise ValueError(f"{o}: {name} = {val!r} is invalid: must be an integer >= 1")
+            require_int(o, name, getattr(self, name))
         q0 = as_float_array(o, "q0", self.q0)
         qd0 = as_float_array(o, "qd0", self.qd0)
         if q0.ndim != 1 or qd0.shape != q0.shape:
@@ -178,9 +176,9 @@ def _run(ex: Experiment, record_every: int, reuse: bool = False):
                                  rec["u_cmd"], rec["u"], rec["diag"])
     status = "ok" if code == 0 else f"{STATUS[code]} at step {step} (t = {step * cfg.Ts:.6g} s)"
     sl = slice(0, keep)
-    qd_ref = q_d[::record_every][sl]
+    q_ref = q_d[::record_every][sl]
     out = {k: v[sl] for k, v in rec.items()}
-    return status, out, qd_ref
+    return status, out, q_ref
 
 
 def _config_dict(ex: Experiment) -> dict:
@@ -255,11 +253,9 @@ def simulate_batch(experiments: Sequence[Experiment], workers: int | None = None
     """
     if keep not in ("metrics", "trajectories"):
         raise ValueError(f"simulate_batch: keep = {keep!r} is invalid: must be 'metrics' or 'trajectories'")
-    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
-        raise ValueError(f"simulate_batch: record_every = {record_every!r} is invalid: must be an integer >= 1")
+    require_int("simulate_batch", "record_every", record_every)
     workers = (os.cpu_count() or 1) if workers is None else workers
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise ValueError(f"simulate_batch: workers = {workers!r} is invalid: must be an integer >= 1")
+    require_int("simulate_batch", "workers", workers)
 
     def job(ex):
         r = _member(ex, keep, record_every, T)
