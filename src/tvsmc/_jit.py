@@ -105,6 +105,14 @@ class _PackageCacheImpl(CompileResultCacheImpl):
 class _PackageCache(FunctionCache):
     _impl_class = _PackageCacheImpl
 
+    def _index_key(self, sig, codegen):
+        # a component registered from outside the package (a user's own law in their module) is
+        # compiled into this function; its file is not part of package_stamp(), so its digest
+        # joins the key of this signature: an edited plug-in is a miss, never a stale hit
+        from ._registry import external_sources
+
+        return (*super()._index_key(sig, codegen), external_sources(sig))
+
 
 def jit(fn=None, **options):
     """``numba.njit`` with the package's options and a cache keyed to all package sources.

@@ -17,9 +17,13 @@ from .._jit import jit
 from .._validation import as_float_array, require
 from ..plants.base import Manipulator, check_mass_matrix, plant_regressor
 
-__all__ = ["require_model", "parameter_bounds", "odd_exponent", "switch", "robust_model_torque", "SWITCHING"]
+__all__ = ["require_model", "parameter_bounds", "odd_exponent", "switch", "robust_model_torque", "SWITCHING", "D_DOC", "P_DOC"]
 
 SWITCHING = {"sat": 0, "sign": 1}
+#: Meaning of the robust-term keys shared by the model-based laws (their ``param`` docs).
+D_DOC = "disturbance bounds of the torque-level robust term, gamma_i = D_i + sum_j |H_ij| P_j"
+P_DOC = ("bounds |p_hat_j - p_j| <= P_j by parameter name of the model (e.g. m_p for the two-link arm, payload.m "
+         "for a URDF arm); others 0")
 
 
 def require_model(owner: str, model, *, regressor: bool = False):

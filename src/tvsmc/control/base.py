@@ -29,9 +29,13 @@ import numba
 import numpy as np
 
 from .._jit import jit
+from .._registry import define_role
 from .._validation import fmt
 
 __all__ = ["Controller", "ctrl_state_size", "ctrl_make_data", "ctrl_init", "ctrl_update"]
+
+# a law registers with tvsmc.register("controller", name, model=..., state_size=..., make_data=...,
+# init=..., update=...): plain functions with the signatures below (module docstring)
 
 _INPUTS = ("q_meas", "qd_meas", "q_d", "qd_d", "qdd_d")
 _F64 = np.dtype(np.float64)
@@ -118,7 +122,12 @@ class Controller(ABC):
     6. Frozen and validated in ``__post_init__``: a bad parameter raises ``ValueError``
        naming the field, the value and what is allowed.
 
-    Provided: :meth:`init` and :meth:`step`, which run the compiled interface from Python.
+    7. Registered with :func:`tvsmc.register` (``"controller"``, its name), which writes the
+       compiled interface from the law's functions; its configuration keys are its
+       :func:`tvsmc.param` fields (``model`` is given by the scenario's plant).
+
+    Provided: :meth:`init` and :meth:`step`, which run the compiled interface from Python, and
+    :meth:`with_gain`.
     """
 
     __slots__ = ("_step_entry",)  # the compiled step for this controller's types, found on first use
@@ -145,6 +154,19 @@ class Controller(ABC):
     @abstractmethod
     def to_dict(self) -> dict:
         """The parameters as plain Python values."""
+
+    def with_gain(self, name: str, value: float) -> "Controller":
+        """The same law with one gain set on every joint (tuning, :mod:`tvsmc.compare`).
+
+        ``name`` is a field of the law; laws with a derived main gain (e.g. a bandwidth)
+        override this and document the names they accept.
+        """
+        import dataclasses
+
+        if name not in {f.name for f in dataclasses.fields(self) if f.init} or name == "model":
+            raise ValueError(f"{type(self).__name__}: gain = {name!r} is invalid: must be a field of the law "
+                             f"({', '.join(f.name for f in dataclasses.fields(self) if f.init and f.name != 'model')})")
+        return dataclasses.replace(self, **{name: value})
 
     def _args(self, q, qd, reference):
         """The five inputs as C-contiguous float64 arrays of shape (n,), converted once.
@@ -270,3 +292,19 @@ class Controller(ABC):
             raise ValueError(f"{name}.step: t, q_meas, qd_meas, the reference and the state must be finite "
                              f"(got t = {t}, q_meas = {fmt(q)}, qd_meas = {fmt(qd)})")
         return u, new_state, diag
+
+
+def _default_make_data(model, n):
+    return 0
+
+
+def _default_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
+    pass
+
+
+define_role("controller", Controller, {
+    "state_size": (ctrl_state_size, None),
+    "make_data": (ctrl_make_data, _default_make_data),
+    "init": (ctrl_init, _default_init),
+    "update": (ctrl_update, None),
+}, doc="control law: the torque command from the measurement and the reference")

@@ -25,14 +25,13 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
-
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_make_data, plant_regressor
-from ._law import SWITCHING, parameter_bounds, require_model, switch
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from ._law import D_DOC as _D_DOC, P_DOC as _P_DOC, SWITCHING, parameter_bounds, require_model, switch
+from .base import Controller
 
 __all__ = ["ConventionalSMC", "SMCModel", "smc_update"]
 
@@ -75,34 +74,15 @@ def smc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, v, vd, H):
         u[i] = est - K[i] * s - k * switch(s, phi[i], sign_mode)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, SMCModel):
-        return lambda model, n: 0
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n), np.empty(n), np.empty((n, model.P.size)))
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, SMCModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n), np.empty(n), np.empty((n, model.P.size)))
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    smc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, SMCModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            pass
-        return impl
-
-
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, SMCModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            smc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
-        return impl
-
-
+@register("controller", "smc", model=SMCModel, state_size=0, make_data=_make_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class ConventionalSMC(Controller):
     """Conventional SMC, s = e' + lam e, regressor-based equivalent control (Slotine and Li 1991).
@@ -139,13 +119,15 @@ class ConventionalSMC(Controller):
     """
 
     model: Manipulator
-    lam: np.ndarray = 10.0
-    K: np.ndarray = field(default_factory=lambda: np.array([0.10, 0.02]))
-    D: np.ndarray = field(default_factory=lambda: np.array([0.10, 0.02]))
-    P: object = field(default_factory=lambda: {"m_p": 0.1})
-    eta: np.ndarray = 0.01
-    phi: np.ndarray = 1.0
-    switching: str = "sat"
+    lam: np.ndarray = param(10.0, kind="joint", unit="1/s", lo=0, lo_open=True,
+                            doc="slope Lambda of s = e' + Lambda e (Slotine and Li 1991)")
+    K: np.ndarray = param(0.1, kind="joint", unit="N m s/rad", lo=0, lo_open=True, doc="linear gain K_D of -K_D s")
+    D: np.ndarray = param(0.0, kind="joint", unit="N m", lo=0, doc=_D_DOC)
+    P: object = param({}, kind="table", unit="SI", lo=0, doc=_P_DOC)
+    eta: np.ndarray = param(0.01, kind="joint", unit="N m", lo=0, lo_open=True,
+                            doc="reaching margin eta of s s' <= -eta |s|")
+    phi: np.ndarray = param(1.0, kind="joint", unit="rad/s", lo=0, doc="boundary layer of sat(s / phi) (0: sign function)")
+    switching: str = param("sat", kind="str", choices=("sat", "sign"), doc="switching term: sat(s / phi) or sgn(s)")
     _compiled_cache: SMCModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

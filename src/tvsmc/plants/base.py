@@ -15,6 +15,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from .._registry import define_role
 from .._validation import fmt
 
 __all__ = ["Manipulator", "as_joint_array", "check_mass_matrix", "plant_make_data", "plant_accel", "plant_mass", "plant_gravity",
@@ -286,3 +287,17 @@ def plant_inverse_dynamics(model, data, q, qd, v, vd, out):
 def plant_regressor(model, data, q, qd, v, vd, H):
     """Regressor H(q, qd, v, vd) of (4) into ``H``, shape (n, m) (compiled only)."""
     _compiled_only("plant_regressor")
+
+
+def _no_data(model):
+    return 0
+
+
+define_role("plant", Manipulator, {
+    "make_data": (plant_make_data, _no_data),
+    "accel": (plant_accel, None),
+    "mass": (plant_mass, None),
+    "gravity": (plant_gravity, None),
+    "inverse_dynamics": (plant_inverse_dynamics, None),
+    "regressor": (plant_regressor, None),
+}, doc="the arm: M(q) q'' + C(q, q') q' + g(q) = tau (1), linear in its parameters (4)")

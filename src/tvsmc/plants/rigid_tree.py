@@ -23,14 +23,13 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
+from .._registry import register
 from .._params import params_eq, params_hash
 from .._validation import as_float_array, fmt
 from . import _tree_dynamics as td
-from .base import (Manipulator, as_joint_array, plant_accel, plant_gravity, plant_inverse_dynamics, plant_make_data,
-                   plant_mass, plant_regressor)
+from .base import Manipulator, as_joint_array
 
 __all__ = ["RigidTree", "RigidTreeModel", "JOINT_TYPES", "PARAMETER_SUFFIXES"]
 
@@ -426,47 +425,29 @@ def _batch_energy(model, Q, QD):
 
 
 # ---------------------------------------------------------------------- compiled interface
-@overload(plant_make_data, **OVERLOAD)
-def _ol_make_data(model):
-    if is_model(model, RigidTreeModel):
-        return lambda model: td.tree_work(model.parent.size)
+def _make_data(model):
+    return td.tree_work(model.parent.size)
 
 
-@overload(plant_accel, **OVERLOAD)
-def _ol_accel(model, data, q, qd, tau, out):
-    if is_model(model, RigidTreeModel):
-        def impl(model, data, q, qd, tau, out):
-            td.tree_accel(model, data, q, qd, tau, out)
-        return impl
+def _accel(model, data, q, qd, tau, out):
+    td.tree_accel(model, data, q, qd, tau, out)
 
 
-@overload(plant_mass, **OVERLOAD)
-def _ol_mass(model, data, q, M):
-    if is_model(model, RigidTreeModel):
-        def impl(model, data, q, M):
-            td.tree_crba(model, data, q, M)
-        return impl
+def _mass(model, data, q, M):
+    td.tree_crba(model, data, q, M)
 
 
-@overload(plant_gravity, **OVERLOAD)
-def _ol_gravity(model, data, q, out):
-    if is_model(model, RigidTreeModel):
-        def impl(model, data, q, out):
-            td.tree_rnea(model, data, q, q, q, q, False, False, True, out)
-        return impl
+def _gravity(model, data, q, out):
+    td.tree_rnea(model, data, q, q, q, q, False, False, True, out)
 
 
-@overload(plant_inverse_dynamics, **OVERLOAD)
-def _ol_inverse_dynamics(model, data, q, qd, v, vd, out):
-    if is_model(model, RigidTreeModel):
-        def impl(model, data, q, qd, v, vd, out):
-            td.tree_rnea(model, data, q, qd, v, vd, True, True, True, out)
-        return impl
+def _inverse_dynamics(model, data, q, qd, v, vd, out):
+    td.tree_rnea(model, data, q, qd, v, vd, True, True, True, out)
 
 
-@overload(plant_regressor, **OVERLOAD)
-def _ol_regressor(model, data, q, qd, v, vd, H):
-    if is_model(model, RigidTreeModel):
-        def impl(model, data, q, qd, v, vd, H):
-            td.tree_regressor(model, data, q, qd, v, vd, H)
-        return impl
+def _regressor(model, data, q, qd, v, vd, H):
+    td.tree_regressor(model, data, q, qd, v, vd, H)
+
+
+register("plant", "urdf", model=RigidTreeModel, make_data=_make_data, accel=_accel, mass=_mass, gravity=_gravity,
+         inverse_dynamics=_inverse_dynamics, regressor=_regressor)(RigidTree)

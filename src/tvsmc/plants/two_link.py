@@ -20,11 +20,9 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
-
-from .._jit import OVERLOAD, is_model, jit
-from .base import (Manipulator, as_joint_array, plant_accel, plant_gravity, plant_inverse_dynamics, plant_make_data,
-                   plant_mass, plant_regressor)
+from .._jit import jit
+from .._registry import param, register
+from .base import Manipulator, as_joint_array
 
 __all__ = [
     "TwoLinkArm",
@@ -105,20 +103,20 @@ class TwoLinkArm(Manipulator):
     0.3
     """
 
-    m1: float = 0.064
-    m2: float = 0.039
-    I1: float = 1.93e-4
-    I2: float = 6.63e-5
-    l1: float = 0.117
-    l2: float = 0.105
-    l1c: float = 0.055
-    l2c: float = 0.037
-    Im1: float = 6.16e-5
-    Im2: float = 3.64e-6
-    IM2: float = 1.8e-4
-    mb2: float = 0.54
-    g: float = 9.81
-    payload: float = 0.2
+    m1: float = param(0.064, unit="kg", doc="mass of link 1", lo=0)
+    m2: float = param(0.039, unit="kg", doc="mass of link 2", lo=0)
+    I1: float = param(1.93e-4, unit="kg m^2", doc="inertia of link 1 about its mass centre", lo=0)
+    I2: float = param(6.63e-5, unit="kg m^2", doc="inertia of link 2 about its mass centre", lo=0)
+    l1: float = param(0.117, unit="m", doc="length of link 1", lo=0, lo_open=True)
+    l2: float = param(0.105, unit="m", doc="length of link 2", lo=0, lo_open=True)
+    l1c: float = param(0.055, unit="m", doc="joint 1 to mass centre of link 1", lo=0)
+    l2c: float = param(0.037, unit="m", doc="joint 2 to mass centre of link 2", lo=0)
+    Im1: float = param(6.16e-5, unit="kg m^2", doc="rotor inertia of motor 1", lo=0)
+    Im2: float = param(3.64e-6, unit="kg m^2", doc="rotor inertia of motor 2", lo=0)
+    IM2: float = param(1.8e-4, unit="kg m^2", doc="stator inertia of motor 2", lo=0)
+    mb2: float = param(0.54, unit="kg", doc="stator mass of motor 2 (at the elbow)", lo=0)
+    g: float = param(9.81, unit="m/s^2", doc="gravitational acceleration (along -y)")
+    payload: float = param(0.2, unit="kg", doc="true point payload m_p at the tip (the plant's; the model's is controller.model_payload)", lo=0)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -482,51 +480,33 @@ class TwoLinkModel(NamedTuple):
     consts: np.ndarray
 
 
-@overload(plant_make_data, **OVERLOAD)
-def _ol_make_data(model):
-    if is_model(model, TwoLinkModel):
-        return lambda model: np.empty(0)
+def _make_data(model):
+    return np.empty(0)
 
 
-@overload(plant_accel, **OVERLOAD)
-def _ol_accel(model, data, q, qd, tau, out):
-    if is_model(model, TwoLinkModel):
-        def impl(model, data, q, qd, tau, out):
-            two_link_accel(q, qd, tau, model.p, model.consts, out)
-        return impl
+def _accel(model, data, q, qd, tau, out):
+    two_link_accel(q, qd, tau, model.p, model.consts, out)
 
 
-@overload(plant_mass, **OVERLOAD)
-def _ol_mass(model, data, q, M):
-    if is_model(model, TwoLinkModel):
-        def impl(model, data, q, M):
-            two_link_mass(q, model.p, model.consts, M)
-        return impl
+def _mass(model, data, q, M):
+    two_link_mass(q, model.p, model.consts, M)
 
 
-@overload(plant_gravity, **OVERLOAD)
-def _ol_gravity(model, data, q, out):
-    if is_model(model, TwoLinkModel):
-        def impl(model, data, q, out):
-            l1, g = model.consts[0], model.consts[2]
-            _, _, th3, th4 = _thetas_from(model.p, l1, model.consts[1])
-            g2 = g * th3 * math.cos(q[0] + q[1])
-            out[0] = g * th4 * math.cos(q[0]) + g2
-            out[1] = g2
-        return impl
+def _gravity(model, data, q, out):
+    l1, g = model.consts[0], model.consts[2]
+    _, _, th3, th4 = _thetas_from(model.p, l1, model.consts[1])
+    g2 = g * th3 * math.cos(q[0] + q[1])
+    out[0] = g * th4 * math.cos(q[0]) + g2
+    out[1] = g2
 
 
-@overload(plant_inverse_dynamics, **OVERLOAD)
-def _ol_inverse_dynamics(model, data, q, qd, v, vd, out):
-    if is_model(model, TwoLinkModel):
-        def impl(model, data, q, qd, v, vd, out):
-            two_link_inverse_dynamics(q, qd, v, vd, model.p, model.consts, out)
-        return impl
+def _inverse_dynamics(model, data, q, qd, v, vd, out):
+    two_link_inverse_dynamics(q, qd, v, vd, model.p, model.consts, out)
 
 
-@overload(plant_regressor, **OVERLOAD)
-def _ol_regressor(model, data, q, qd, v, vd, H):
-    if is_model(model, TwoLinkModel):
-        def impl(model, data, q, qd, v, vd, H):
-            two_link_regressor(q, qd, v, vd, model.consts, H)
-        return impl
+def _regressor(model, data, q, qd, v, vd, H):
+    two_link_regressor(q, qd, v, vd, model.consts, H)
+
+
+register("plant", "two_link", model=TwoLinkModel, make_data=_make_data, accel=_accel, mass=_mass, gravity=_gravity,
+         inverse_dynamics=_inverse_dynamics, regressor=_regressor)(TwoLinkArm)
