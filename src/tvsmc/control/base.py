@@ -155,11 +155,13 @@ class Controller(ABC):
     def to_dict(self) -> dict:
         """The parameters as plain Python values."""
 
-    def with_gain(self, name: str, value: float) -> "Controller":
+    def with_gain(self, name: str, value: float, q_ref=None) -> "Controller":
         """The same law with one gain set on every joint (tuning, :mod:`tvsmc.compare`).
 
-        ``name`` is a field of the law; laws with a derived main gain (e.g. a bandwidth)
-        override this and document the names they accept.
+        ``name`` is a field of the law; laws with a derived main gain (a bandwidth ``"wn"``,
+        a perturbation bound ``"L"``) override this and document the names they accept;
+        ``q_ref`` (n,) is the configuration the law is tuned about, for those that scale a
+        gain by the model's inertia there.
         """
         import dataclasses
 

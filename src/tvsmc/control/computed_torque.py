@@ -17,14 +17,14 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_inverse_dynamics, plant_make_data
 from ._law import require_model
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from .base import Controller
 
 __all__ = ["ComputedTorque", "CTModel", "ct_update"]
 
@@ -46,34 +46,15 @@ def ct_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, a):
     plant_inverse_dynamics(model.plant, pdata, q, qd, qd, a, u)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, CTModel):
-        return lambda model, n: 0
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n))
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, CTModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n))
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    ct_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, data[1])
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, CTModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            pass
-        return impl
-
-
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, CTModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            ct_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, data[1])
-        return impl
-
-
+@register("controller", "computed_torque", model=CTModel, state_size=0, make_data=_make_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class ComputedTorque(Controller):
     """Computed torque with PD feedback, u = M_hat (qdd_d - Kd e' - Kp e) + C_hat q' + g_hat.
@@ -96,8 +77,8 @@ class ComputedTorque(Controller):
     """
 
     model: Manipulator
-    Kp: np.ndarray = 100.0
-    Kd: np.ndarray = 20.0
+    Kp: np.ndarray = param(100.0, kind="joint", unit="1/s^2", lo=0, lo_open=True, doc="proportional gain of qdd_d - Kd e' - Kp e (wn^2)")
+    Kd: np.ndarray = param(20.0, kind="joint", unit="1/s", lo=0, lo_open=True, doc="derivative gain (2 zeta wn)")
     _compiled_cache: CTModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -116,6 +97,13 @@ class ComputedTorque(Controller):
         wn = per_joint("ComputedTorque", "wn", wn, model.n, lambda a: a > 0, "be > 0 [rad/s]")
         zeta = per_joint("ComputedTorque", "zeta", zeta, model.n, lambda a: a > 0, "be > 0")
         return cls(model, Kp=wn ** 2, Kd=2.0 * zeta * wn)
+
+    def with_gain(self, name: str, value: float, q_ref=None) -> "ComputedTorque":
+        """``name = "wn"``: the bandwidth, critically damped (:meth:`from_bandwidth`); otherwise a
+        field (:meth:`Controller.with_gain`)."""
+        if name == "wn":
+            return type(self).from_bandwidth(self.model, value)
+        return Controller.with_gain(self, name, value, q_ref)
 
     @property
     def n(self) -> int:

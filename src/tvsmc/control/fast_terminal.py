@@ -31,15 +31,15 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_make_data
 from ._fracpow import apow, spow
-from ._law import SWITCHING, parameter_bounds, require_model, robust_model_torque, switch
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from ._law import D_DOC, P_DOC, SWITCHING, parameter_bounds, require_model, robust_model_torque, switch
+from .base import Controller
 
 __all__ = ["FastTerminalSMC", "FTSMCModel", "ftsmc_update"]
 
@@ -80,34 +80,15 @@ def ftsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma):
         u[i] -= gamma[i] * switch(diag[0, i], phi[i], sign_mode)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, FTSMCModel):
-        return lambda model, n: 0
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, FTSMCModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    ftsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, FTSMCModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            pass
-        return impl
-
-
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, FTSMCModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            ftsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
-        return impl
-
-
+@register("controller", "fast_terminal", model=FTSMCModel, state_size=0, make_data=_make_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class FastTerminalSMC(Controller):
     """Nonsingular fast terminal SMC, s = e + k1 sig(e)^lam1 + k2 sig(e')^lam2 (Yang and Yang 2011).
@@ -134,16 +115,17 @@ class FastTerminalSMC(Controller):
     """
 
     model: Manipulator
-    k1: np.ndarray = 1.0
-    k2: np.ndarray = 0.1
-    lam1: float = 2.0
-    lam2: float = 5.0 / 3.0
-    K: np.ndarray = 0.0
-    eta: np.ndarray = 20.0
-    phi: np.ndarray = 0.03
-    D: np.ndarray = field(default_factory=lambda: np.array([0.10, 0.02]))
-    P: object = field(default_factory=lambda: {"m_p": 0.1})
-    switching: str = "sat"
+    k1: np.ndarray = param(1.0, kind="joint", lo=0, lo_open=True,
+                           doc="gain k1 of s = e + k1 sig(e)^lam1 + k2 sig(e')^lam2 (Yang and Yang 2011)")
+    k2: np.ndarray = param(0.1, kind="joint", lo=0, lo_open=True, doc="gain k2 of the nonsingular term")
+    lam1: float = param(2.0, lo=1, lo_open=True, doc="power lam1 > lam2")
+    lam2: float = param(5.0 / 3.0, lo=1, hi=2, lo_open=True, hi_open=True, doc="power lam2, 1 < lam2 < 2")
+    K: np.ndarray = param(0.0, kind="joint", unit="1/s^2", lo=0, doc="linear reaching gain (acceleration level)")
+    eta: np.ndarray = param(20.0, kind="joint", unit="rad/s^2", lo=0, lo_open=True, doc="switching gain (acceleration level)")
+    phi: np.ndarray = param(0.03, kind="joint", unit="rad", lo=0, doc="boundary layer of sat(s / phi) (0: sign function)")
+    D: np.ndarray = param(0.0, kind="joint", unit="N m", lo=0, doc=D_DOC)
+    P: object = param({}, kind="table", unit="SI", lo=0, doc=P_DOC)
+    switching: str = param("sat", kind="str", choices=("sat", "sign"), doc="switching term: sat(s / phi) or sgn(s)")
     _compiled_cache: FTSMCModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

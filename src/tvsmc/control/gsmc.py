@@ -27,16 +27,17 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import as_float_array, fmt, per_joint, require
 from ..forcing.exponential import rea_state
 from ..forcing.time_varying import tv_alpha, tv_state
 from ..forcing.zero import zero_state
 from ..plants.base import Manipulator, check_mass_matrix, plant_make_data, plant_regressor
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from ._law import P_DOC
+from .base import Controller
 
 __all__ = ["SlidingModeController", "GSMCModel", "gsmc_init", "gsmc_update", "FORCING_KINDS"]
 
@@ -174,35 +175,24 @@ def _gsmc_torque(sign_mode, K, D, phi_, P, p_hat, H, diag, u):
 
 
 # ---------------------------------------------------------------------- compiled interface
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, GSMCModel):
-        return lambda model, n: 2 + 5 * n
+def _state_size(model, n):
+    return 2 + 5 * n
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, GSMCModel):
-        return lambda model, n: (np.empty(n), np.empty(n), np.empty((n, model.P.size)), plant_make_data(model.plant))
+def _make_data(model, n):
+    return (np.empty(n), np.empty(n), np.empty((n, model.P.size)), plant_make_data(model.plant))
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, GSMCModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            gsmc_init(model, t0, q, qd, q_d, qd_d, state)
-        return impl
+def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
+    gsmc_init(model, t0, q, qd, q_d, qd_d, state)
 
 
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, GSMCModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[0], data[1], data[2],
-                        data[3])
-        return impl
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[0], data[1], data[2], data[3])
 
 
+@register("controller", "gsmc", model=GSMCModel, state_size=_state_size, make_data=_make_data, init=_init,
+          update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class SlidingModeController(Controller):
     """GSMC sliding controller (6) with a forcing function per joint (Lu, Chiu, Chen 2010).
@@ -216,16 +206,19 @@ class SlidingModeController(Controller):
     c : float or ndarray, shape (n,)
         Slopes of (2) [1/s], > 0. Paper: 10.
     K : float or ndarray, shape (n,)
-        Linear feedback gains of (6) [N m s/rad], > 0. Paper: (0.10, 0.02).
+        Linear feedback gains of (6) [N m s/rad], > 0 (default 0.1). Paper: (0.10, 0.02).
     D : float or ndarray, shape (n,)
-        Disturbance bounds |d_i| <= D_i [N m], >= 0. Paper: (0.10, 0.02).
+        Disturbance bounds |d_i| <= D_i [N m], >= 0 (default 0). Paper: (0.10, 0.02).
     P : ndarray, shape (m,) or dict
         Bounds |p_hat_j - p_j| <= P_j on the model's parameters, in the order of
-        ``model.parameter_names``; a dict maps names to bounds (others 0). Paper: {"m_p": 0.1}.
+        ``model.parameter_names``; a dict maps names to bounds (others 0; default none). Paper: {"m_p": 0.1}.
     phi : float or ndarray, shape (n,)
         Boundary-layer thickness [rad/s], >= 0; 0 means the pure sign function. Paper: 1.0.
     tf, tn : float or ndarray, shape (n,)
-        TVSMC terminal and switching times [s], 0 < tn < tf (used only for "time_varying").
+        TVSMC terminal and switching times [s], 0 < tn < tf (used only for "time_varying");
+        ``tn = None`` (default) means ``tn_ratio * tf``.
+    tn_ratio : float
+        tn / tf when tn is None, in (0, 1) (default 0.5, the paper's tn = tf / 2).
     switching : {"sat", "sign"}
         sat(sigma/phi) (boundary layer) or sgn(sigma).
 
@@ -242,15 +235,21 @@ class SlidingModeController(Controller):
     """
 
     model: Manipulator
-    forcing: str = "time_varying"
-    c: np.ndarray = 10.0
-    K: np.ndarray = field(default_factory=lambda: np.array([0.10, 0.02]))
-    D: np.ndarray = field(default_factory=lambda: np.array([0.10, 0.02]))
-    P: object = field(default_factory=lambda: {"m_p": 0.1})
-    phi: np.ndarray = 1.0
-    tf: np.ndarray = 0.8
-    tn: np.ndarray = 0.4
-    switching: str = "sat"
+    forcing: str = param("time_varying", kind="str", choices=tuple(FORCING_KINDS),
+                         doc="forcing function: conventional SMC (f = 0), REA-GSMC (7) or TVSMC (10)")
+    c: np.ndarray = param(10.0, kind="joint", unit="1/s", lo=0, lo_open=True, doc="slopes c of the switching function (2)")
+    K: np.ndarray = param(0.1, kind="joint", unit="N m s/rad", lo=0, lo_open=True, doc="linear feedback gains of (6)")
+    D: np.ndarray = param(0.0, kind="joint", unit="N m", lo=0, doc="disturbance bounds |d_i| <= D_i of (6)")
+    P: object = param({}, kind="table", unit="SI", lo=0, doc=P_DOC)
+    phi: np.ndarray = param(1.0, kind="joint", unit="rad/s", lo=0,
+                            doc="boundary-layer thickness of sat(sigma / phi) (0: sign function)")
+    tf: np.ndarray = param(0.8, kind="joint", unit="s", lo=0, lo_open=True,
+                           doc="TVSMC terminal time (used only by forcing = 'time_varying')")
+    tn: np.ndarray = param(None, kind="joint", unit="s", lo=0, lo_open=True,
+                           doc="TVSMC switching time, 0 < tn < tf; default tn_ratio * tf")
+    tn_ratio: float = param(0.5, lo=0, hi=1, lo_open=True, hi_open=True,
+                            doc="tn / tf when tn is not given (the paper: tn = tf / 2)")
+    switching: str = param("sat", kind="str", choices=tuple(SWITCHING), doc="switching term: sat(sigma / phi) or sgn(sigma)")
     _compiled_cache: GSMCModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -271,7 +270,11 @@ class SlidingModeController(Controller):
         # tf and tn shape only the time-varying forcing; for the others they are carried, unused
         tv = self.forcing == "time_varying"
         tf = per_joint(owner, "tf", self.tf, n, (lambda a: a > 0) if tv else np.isfinite, "be > 0 [s]")
-        tn = per_joint(owner, "tn", self.tn, n, (lambda a: a > 0) if tv else np.isfinite, "be > 0 [s]")
+        ratio = float(as_float_array(owner, "tn_ratio", self.tn_ratio))
+        require(0.0 < ratio < 1.0, owner, "tn_ratio", ratio, "satisfy 0 < tn_ratio < 1")
+        object.__setattr__(self, "tn_ratio", ratio)
+        tn = (tf * ratio if self.tn is None
+              else per_joint(owner, "tn", self.tn, n, (lambda a: a > 0) if tv else np.isfinite, "be > 0 [s]"))
         if tv:
             require(tn < tf, owner, "tn", tn, f"satisfy 0 < tn < tf (tf = {fmt(tf)})")
         if isinstance(self.P, dict):
@@ -310,7 +313,7 @@ class SlidingModeController(Controller):
     def to_dict(self) -> dict:
         return {"model": self.model, "forcing": self.forcing, "c": self.c, "K": self.K, "D": self.D,
                 "P": dict(zip(self.model.parameter_names, self.P.tolist())), "phi": self.phi, "tf": self.tf,
-                "tn": self.tn, "switching": self.switching}
+                "tn": self.tn, "tn_ratio": self.tn_ratio, "switching": self.switching}
 
     __eq__ = params_eq
     __hash__ = params_hash

@@ -32,15 +32,15 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_make_data
 from ._fracpow import spow
-from ._law import SWITCHING, odd_exponent, parameter_bounds, require_model, robust_model_torque, switch
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from ._law import D_DOC, P_DOC, SWITCHING, odd_exponent, parameter_bounds, require_model, robust_model_torque, switch
+from .base import Controller
 
 __all__ = ["NonsingularTerminalSMC", "NTSMCModel", "ntsmc_update", "ntsmc_sliding_time", "ntsmc_reaching_bound"]
 
@@ -77,32 +77,12 @@ def ntsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma):
         u[i] -= gamma[i] * switch(diag[0, i], phi[i], sign_mode)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, NTSMCModel):
-        return lambda model, n: 0
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, NTSMCModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
-
-
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, NTSMCModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            pass
-        return impl
-
-
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, NTSMCModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            ntsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
-        return impl
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    ntsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
 
 
 def ntsmc_sliding_time(e_r, beta: float, p: int, q: int):
@@ -128,6 +108,7 @@ def ntsmc_reaching_bound(s0: float, beta: float, p: int, q: int, eta: float, n_g
     return float(np.min(t1 + t2))
 
 
+@register("controller", "nonsingular_terminal", model=NTSMCModel, state_size=0, make_data=_make_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class NonsingularTerminalSMC(Controller):
     """Nonsingular terminal SMC, s = e + (1/beta) sig(e')^(p/q) (Feng, Yu and Man 2002).
@@ -165,15 +146,15 @@ class NonsingularTerminalSMC(Controller):
     """
 
     model: Manipulator
-    beta: np.ndarray = 10.0
-    p: int = 5
-    q: int = 3
-    K: np.ndarray = 0.0
-    eta: np.ndarray = 20.0
-    phi: np.ndarray = 0.03
-    D: np.ndarray = field(default_factory=lambda: np.array([0.10, 0.02]))
-    P: object = field(default_factory=lambda: {"m_p": 0.1})
-    switching: str = "sat"
+    beta: np.ndarray = param(10.0, kind="joint", lo=0, lo_open=True, doc="gain of s = e + (1/beta) sig(e')^(p/q) (Feng, Yu and Man 2002)")
+    p: int = param(5, kind="int", lo=1, doc="odd integer p, 1 < p/q < 2")
+    q: int = param(3, kind="int", lo=1, doc="odd integer q")
+    K: np.ndarray = param(0.0, kind="joint", unit="1/s^2", lo=0, doc="linear reaching gain (acceleration level; 0: the published law)")
+    eta: np.ndarray = param(20.0, kind="joint", unit="rad/s^2", lo=0, lo_open=True, doc="switching gain (acceleration level)")
+    phi: np.ndarray = param(0.03, kind="joint", unit="rad", lo=0, doc="boundary layer of sat(s / phi) (0: sign function)")
+    D: np.ndarray = param(0.0, kind="joint", unit="N m", lo=0, doc=D_DOC)
+    P: object = param({}, kind="table", unit="SI", lo=0, doc=P_DOC)
+    switching: str = param("sat", kind="str", choices=("sat", "sign"), doc="switching term: sat(s / phi) or sgn(s)")
     _compiled_cache: NTSMCModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

@@ -15,14 +15,14 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_gravity, plant_make_data
 from ._law import require_model
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from .base import Controller
 
 __all__ = ["PDGravity", "PDGModel", "pdg_update"]
 
@@ -44,34 +44,15 @@ def pdg_update(model, pdata, q, qd, q_d, qd_d, u):
         u[i] += -Kp[i] * (q[i] - q_d[i]) - Kd[i] * (qd[i] - qd_d[i])
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, PDGModel):
-        return lambda model, n: 0
+def _make_data(model, n):
+    return plant_make_data(model.plant)
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, PDGModel):
-        return lambda model, n: plant_make_data(model.plant)
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    pdg_update(model, data, q, qd, q_d, qd_d, u)
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, PDGModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            pass
-        return impl
-
-
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, PDGModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            pdg_update(model, data, q, qd, q_d, qd_d, u)
-        return impl
-
-
+@register("controller", "pd_gravity", model=PDGModel, state_size=0, make_data=_make_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class PDGravity(Controller):
     """PD with gravity compensation, u = -Kp e - Kd e' + g_hat(q) (Takegaki and Arimoto 1981).
@@ -87,8 +68,8 @@ class PDGravity(Controller):
     """
 
     model: Manipulator
-    Kp: np.ndarray = field(default_factory=lambda: np.array([2.0, 0.5]))
-    Kd: np.ndarray = field(default_factory=lambda: np.array([0.3, 0.07]))
+    Kp: np.ndarray = param(kind="joint", unit="N m/rad", lo=0, lo_open=True, doc="proportional gain of -Kp e - Kd e' + g_hat(q) (required: it scales with the arm; PDGravity.from_bandwidth sizes it)")
+    Kd: np.ndarray = param(kind="joint", unit="N m s/rad", lo=0, lo_open=True, doc="derivative gain (required)")
     _compiled_cache: PDGModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -112,6 +93,13 @@ class PDGravity(Controller):
         zeta = per_joint("PDGravity", "zeta", zeta, model.n, lambda a: a > 0, "be > 0")
         Mii = np.diag(model.inertia(np.asarray(q_ref, dtype=float)))
         return cls(model, Kp=wn ** 2 * Mii, Kd=2.0 * zeta * wn * Mii)
+
+    def with_gain(self, name: str, value: float, q_ref=None) -> "PDGravity":
+        """``name = "wn"``: the bandwidth about ``q_ref`` (:meth:`from_bandwidth`; default q = 0);
+        otherwise a field (:meth:`Controller.with_gain`)."""
+        if name == "wn":
+            return type(self).from_bandwidth(self.model, value, np.zeros(self.n) if q_ref is None else q_ref)
+        return Controller.with_gain(self, name, value, q_ref)
 
     @property
     def n(self) -> int:

@@ -26,19 +26,20 @@ State layout (length 1 + 2 n): ``[t_prev, z (n), s_prev (n)]``. Units: s in rad/
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_inverse_dynamics, plant_make_data
 from ._law import require_model
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from .base import Controller
 
 __all__ = ["SuperTwistingSMC", "STModel", "st_update"]
 
@@ -86,34 +87,24 @@ def st_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, dia
     plant_inverse_dynamics(model.plant, pdata, q, qd, qd, a, u)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, STModel):
-        return lambda model, n: 1 + 2 * n
+def _state_size(model, n):
+    return 1 + 2 * n
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, STModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n))
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n))
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, STModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            st_init(t0, q.size, state)
-        return impl
+def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
+    st_init(t0, q.size, state)
 
 
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, STModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            st_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1])
-        return impl
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    st_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1])
 
 
+@register("controller", "super_twisting", model=STModel, state_size=_state_size, make_data=_make_data, init=_init,
+          update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class SuperTwistingSMC(Controller):
     """Super-twisting SMC on s = e' + c e with model-based equivalent control (Levant 1993).
@@ -139,9 +130,10 @@ class SuperTwistingSMC(Controller):
     """
 
     model: Manipulator
-    c: np.ndarray = 10.0
-    k1: np.ndarray = 15.0
-    k2: np.ndarray = 110.0
+    c: np.ndarray = param(10.0, kind="joint", unit="1/s", lo=0, lo_open=True, doc="slope of s = e' + c e")
+    k1: np.ndarray = param(15.0, kind="joint", unit="(rad/s)^(1/2)/s", lo=0, lo_open=True,
+                           doc="gain of -k1 sig(s)^(1/2) (Levant 1993; 1.5 sqrt(L) for |perturbation rate| <= L)")
+    k2: np.ndarray = param(110.0, kind="joint", unit="rad/s^3", lo=0, lo_open=True, doc="gain of z' = -k2 sgn(s) (1.1 L)")
     _compiled_cache: STModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -173,6 +165,15 @@ class SuperTwistingSMC(Controller):
 
     def to_dict(self) -> dict:
         return {"model": self.model, "c": self.c, "k1": self.k1, "k2": self.k2}
+
+    def with_gain(self, name: str, value: float, q_ref=None) -> "SuperTwistingSMC":
+        """``name = "L"``: the perturbation-rate bound, k1 = 1.5 sqrt(L), k2 = 1.1 L (Levant 2003);
+        otherwise a field (:meth:`Controller.with_gain`)."""
+        if name == "L":
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ValueError(f"SuperTwistingSMC: L = {value!r} is invalid: must be > 0 [rad/s^3]")
+            return dataclasses.replace(self, k1=1.5 * math.sqrt(value), k2=1.1 * value)
+        return Controller.with_gain(self, name, value, q_ref)
 
     __eq__ = params_eq
     __hash__ = params_hash

@@ -37,15 +37,15 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_make_data
 from ._fracpow import apow, spow
-from ._law import SWITCHING, odd_exponent, parameter_bounds, require_model, robust_model_torque, switch
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from ._law import D_DOC, P_DOC, SWITCHING, odd_exponent, parameter_bounds, require_model, robust_model_torque, switch
+from .base import Controller
 
 __all__ = ["TerminalSMC", "TSMCModel", "tsmc_update"]
 
@@ -84,34 +84,15 @@ def tsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma):
         u[i] -= gamma[i] * switch(diag[0, i], phi[i], sign_mode)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, TSMCModel):
-        return lambda model, n: 0
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, TSMCModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    tsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, TSMCModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            pass
-        return impl
-
-
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, TSMCModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            tsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
-        return impl
-
-
+@register("controller", "terminal", model=TSMCModel, state_size=0, make_data=_make_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class TerminalSMC(Controller):
     """Terminal SMC, s = e' + beta sig(e)^(q/p) (Man, Paplinski and Wu 1994).
@@ -140,16 +121,16 @@ class TerminalSMC(Controller):
     """
 
     model: Manipulator
-    beta: np.ndarray = 5.0
-    p: int = 5
-    q: int = 3
-    K: np.ndarray = 5.0
-    eta: np.ndarray = 20.0
-    phi: np.ndarray = 1.0
-    e_min: float = 1e-3
-    D: np.ndarray = field(default_factory=lambda: np.array([0.10, 0.02]))
-    P: object = field(default_factory=lambda: {"m_p": 0.1})
-    switching: str = "sat"
+    beta: np.ndarray = param(5.0, kind="joint", lo=0, lo_open=True, doc="gain of s = e' + beta sig(e)^(q/p) (Man, Paplinski and Wu 1994)")
+    p: int = param(5, kind="int", lo=1, doc="odd integer p of the power q/p < 1")
+    q: int = param(3, kind="int", lo=1, doc="odd integer q < p")
+    K: np.ndarray = param(5.0, kind="joint", unit="1/s", lo=0, doc="linear reaching gain (acceleration level)")
+    eta: np.ndarray = param(20.0, kind="joint", unit="rad/s^2", lo=0, lo_open=True, doc="switching gain (acceleration level)")
+    phi: np.ndarray = param(0.2, kind="joint", unit="rad/s", lo=0, doc="boundary layer of sat(s / phi) (0: sign function)")
+    e_min: float = param(1e-3, unit="rad", lo=0, lo_open=True, doc="the singular factor |e|^(q/p - 1) is evaluated at max(|e|, e_min)")
+    D: np.ndarray = param(0.0, kind="joint", unit="N m", lo=0, doc=D_DOC)
+    P: object = param({}, kind="table", unit="SI", lo=0, doc=P_DOC)
+    switching: str = param("sat", kind="str", choices=("sat", "sign"), doc="switching term: sat(s / phi) or sgn(s)")
     _compiled_cache: TSMCModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
