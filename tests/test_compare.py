@@ -188,7 +188,7 @@ def test_with_gain_names():
     scn, _ = load_comparison(SMALL)
     ex = scn.case("REA").experiment
     assert with_gain(ex, "c", 12.0).controller.c.tolist() == [12.0, 12.0]
-    with pytest.raises(ValueError, match="^compare: gain = 'L' is invalid for SlidingModeController"):
+    with pytest.raises(ValueError, match="^compare: SlidingModeController: gain = 'L' is invalid"):
         with_gain(ex, "L", 1.0)
 
 

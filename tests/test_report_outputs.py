@@ -16,7 +16,7 @@ from tvsmc import scenarios
 from tvsmc.cli import main
 from tvsmc.experiment_config import load_scenario, parse_scenario
 from tvsmc import reproduce as rp
-from tvsmc.reproduce import CaseOutcome, check_claims, reproduce, run_scenario, write_report, write_scenario
+from tvsmc.reproduce import CaseOutcome, check_claims, reproduce, run_scenario, write_scenario, write_scenario_report
 
 SHORT = {"simulation": {"T": 0.3}, "metrics": {"T": 0.3}}
 
@@ -73,7 +73,7 @@ def _case(label, sigma0, max_sigma, final_sigma):
     joint = dict.fromkeys(("iae", "itae", "settling_time", "approach_time", "peak_torque", "final_error",
                            "chattering"), 1.0)
     joint.update(sigma0=sigma0, max_sigma=max_sigma, final_sigma=final_sigma)
-    return CaseOutcome(label, "time_varying", 0.8, 0.4, 0.2, "ok", (joint, joint), {})
+    return CaseOutcome(label, "gsmc", "time_varying", 0.8, 0.4, 0.2, "ok", (joint, joint), {})
 
 
 def test_no_reaching_phase_is_relative_to_phi():
@@ -256,7 +256,7 @@ def test_units_in_csv_and_report_headers(tmp_path):
         assert col in head
     rec = json.loads(paths["json"].read_text())
     assert rec["units"]["itae"] == "rad s^2" and rec["parameters"].startswith("c = 10 1/s")
-    write_report([o], tmp_path, [paths])
+    write_scenario_report([o], tmp_path, [paths])
     md = (tmp_path / "report.md").read_text()
     assert "| IAE [rad s] | ITAE [rad s^2] |" in md
 

@@ -12,8 +12,8 @@ import pytest
 from tvsmc import scenarios, simulate
 from tvsmc.cli import main
 from tvsmc.experiment_config import parse_scenario
-from tvsmc.reproduce import (JSON_JOINT_KEYS, CaseOutcome, check_claims, reproduce, run_scenario, summary,
-                             write_scenario)
+from tvsmc.outcomes import JSON_JOINT_KEYS
+from tvsmc.reproduce import CaseOutcome, check_claims, reproduce, run_scenario, summary, write_scenario
 
 SHORT_T = 0.25  # s: horizon that keeps the figure/table tests fast
 
@@ -146,8 +146,15 @@ def _check_schema(data):
     for s in data["scenarios"]:
         assert set(s) == {"name", "cases", "claims"}
         for c in s["cases"]:
-            assert set(c) == {"label", "forcing", "tf", "tn", "payload", "joints"}
-            assert c["forcing"] in ("none", "exponential", "time_varying")
+            assert set(c) == {"label", "law", "forcing", "tf", "tn", "payload", "joints"}
+            # law and forcing are the file's own keys of that case (two names, two meanings)
+            case = scenarios.load(s["name"]).case(c["label"])
+            if case.experiment is None:
+                assert (c["law"], c["forcing"]) == ("ideal", case.settings["ideal"]["forcing"])
+            else:
+                ctl = case.settings["controller"]
+                assert c["law"] == ctl["type"]
+                assert c["forcing"] == (ctl["forcing"] if ctl["type"] == "gsmc" else None)
             assert len(c["joints"]) == (1 if s["name"] == "fig1" else 2)
             for j in c["joints"]:
                 assert set(j) == set(JSON_JOINT_KEYS)
@@ -191,7 +198,7 @@ def _case(label, **joint):
     base = dict.fromkeys(("iae", "itae", "settling_time", "approach_time", "peak_torque", "final_error",
                           "chattering", "sigma0", "max_sigma", "final_sigma"), 1.0)
     base.update(joint)
-    return CaseOutcome(label, "time_varying", 0.8, 0.4, 0.2, "ok", (base, base), {})
+    return CaseOutcome(label, "gsmc", "time_varying", 0.8, 0.4, 0.2, "ok", (base, base), {})
 
 
 @pytest.mark.parametrize("claim,cases,expected", [

@@ -228,16 +228,17 @@ def test_results_to_pandas():
 def test_reproduce_all_skips_a_builtin_whose_extra_is_missing(monkeypatch, capsys):
     import importlib.util
 
-    from tvsmc import _cli_sim, scenarios
+    from tvsmc import scenarios
+    from tvsmc.cli.reproduce import names
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "pinocchio" else real(name, *a))
     assert scenarios.missing("ur5") == 'needs pinocchio: pip install "tvsmc[urdf]"'
     assert scenarios.missing("step") is None
-    assert _cli_sim._names([]) == [n for n in scenarios.names() if n != "ur5"]
+    assert names([]) == [n for n in scenarios.names() if n != "ur5"]
     assert "skipped ur5: it needs pinocchio" in capsys.readouterr().err
     with pytest.raises(ValueError, match="reproduce: scenario 'ur5' needs pinocchio"):
-        _cli_sim._names(["ur5"])
+        names(["ur5"])
 
 
 def test_batch_horizon_must_be_positive():

@@ -106,7 +106,7 @@ def test_velocity_modes_and_limits_are_used():
     np.testing.assert_array_equal(ideal_v.qd_meas, ideal_v.qd)
     diff = simulate(step_experiment(hardware=Hardware(velocity="difference")))
     delta = 2 * math.pi / 8192
-    steps = diff.qd_meas * diff.config["config"].Ts / delta
+    steps = diff.qd_meas * diff.config["simulation"].Ts / delta
     np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)
     tight = simulate(step_experiment("exponential", hardware=Hardware(torque_limit=np.array([1.0, 0.3]))))
     assert np.max(np.abs(tight.u[:, 0])) <= 1.0 and np.max(np.abs(tight.u[:, 1])) <= 0.3

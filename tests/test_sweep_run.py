@@ -22,7 +22,7 @@ from tvsmc.experiment_config import parse_scenario  # noqa: E402
 from tvsmc.sweep import make_plan, read_results, run_sweep, to_pandas  # noqa: E402
 from tvsmc.sweep.engines import LocalEngine  # noqa: E402
 from tvsmc.sweep.question import answer_question  # noqa: E402
-from tvsmc.sweep.report import sensitivity  # noqa: E402
+from tvsmc.sweep.sweep_report import sensitivity  # noqa: E402
 from tvsmc.sweep.spec import MetricBound, Question  # noqa: E402
 
 TOML = """

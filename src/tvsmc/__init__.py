@@ -13,7 +13,7 @@ from .sim import (BatchResult, Experiment, Hardware, SimulationConfig, Simulatio
 from .trajectories import CircleReference, Reference, StepReference, TrajectoryReference
 from . import experiment_config, reproduce, scenarios  # noqa: E402,F401  submodules as attributes: tvsmc.experiment_config.load_scenario(...)
 
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: E402
 
 __all__ = [
     "ForcingFunction",

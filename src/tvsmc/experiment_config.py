@@ -60,21 +60,26 @@ class CaseSpec:
         The closed-loop run (``kind = "closed_loop"``).
     ideal : ForcingFunction or None
         The scalar forcing function (``kind = "ideal"``).
-    forcing : str
+    forcing : str or None
+        The forcing function of GSMC (``controller.forcing``) or of the ideal motion
+        (``ideal.forcing``); None for the other laws, which have none.
     tf, tn : float, list of float or None
         None when the forcing has no terminal time.
     payload : float or None
         The plant's true payload [kg] (None for the ideal motion).
+    law : str
+        The control law's type (``controller.type``), ``"ideal"`` for the ideal motion.
     """
 
     label: str
     settings: dict
     experiment: Experiment | None
     ideal: Any
-    forcing: str
+    forcing: str | None
     tf: Any
     tn: Any
     payload: float | None
+    law: str = "ideal"
 
 
 @dataclass(frozen=True, slots=True)
@@ -518,7 +523,9 @@ def _parse(data: dict, base_dir: Path | None) -> Scenario:
         if kind == "closed_loop":
             plant, ctl, ref, hw, cfg, forcing, tf, tn = _build_closed_loop(kp, s, base_dir)
             ex = _wrap(p.rstrip("."), lambda: Experiment(plant, ctl, ref, hw, cfg, None, label))
-            cases.append(CaseSpec(label, s, ex, None, forcing, tf, tn, getattr(plant, "payload", None)))
+            law = s["controller"]["type"]
+            cases.append(CaseSpec(label, s, ex, None, forcing if law == "gsmc" else None, tf, tn,
+                                  getattr(plant, "payload", None), law))
         else:
             fn, tf, tn = _build_ideal(kp, s)
             cases.append(CaseSpec(label, s, None, fn, s["ideal"]["forcing"], tf, tn, None))

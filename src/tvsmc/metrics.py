@@ -6,7 +6,8 @@ Sampled signals have time as the first axis: ``x`` of shape ``(n_steps,)`` or
 * IAE = int_0^T |e| dt and ITAE = int_0^T t |e| dt (paper section 4, T = 1 s);
 * settling time into a band (default 5 % of |e(0)|);
 * peak magnitude max |x|;
-* total variation sum |x[k+1] - x[k]|, the chattering index of a control signal.
+* total variation sum |x[k+1] - x[k]| of a control signal (per second of run it is the
+  ``chattering`` metric of :mod:`tvsmc.sim.result`).
 """
 
 from __future__ import annotations
@@ -186,7 +187,7 @@ def _peak(x):
 
 
 def total_variation(x) -> np.ndarray:
-    """Total variation sum_k |x[k+1] - x[k]| over the time axis: the chattering index."""
+    """Total variation sum_k |x[k+1] - x[k]| over the time axis (``chattering`` is this per second)."""
     return _total_variation(as_float_array("total_variation", "x", x))
 
 

@@ -3,10 +3,10 @@
 For a scenario (:class:`tvsmc.experiment_config.Scenario`) :func:`run_scenario` runs the
 closed-loop cases with :func:`tvsmc.simulate_batch` (or evaluates the closed forms of the ideal
 sliding motion), computes per case and joint the indices below, and checks each of the
-scenario's claims against them (:func:`check_claims`: PASS or FAIL is computed, never written).
-:func:`write_scenario` writes the figure (PNG and PDF) and the metrics table (CSV and JSON);
-:func:`write_report` (from :mod:`tvsmc.report`, re-exported here) writes ``report.md`` and a
-self-contained ``report.html``; every file is written atomically (:mod:`tvsmc._io`).
+scenario's claims against them (:func:`tvsmc.claims.check_claims`: PASS or FAIL is computed,
+never written). :func:`write_scenario` writes the figure (PNG and PDF) and the metrics table (CSV
+and JSON); :func:`tvsmc.scenario_report.write_scenario_report` (re-exported here) writes
+``report.md`` and a self-contained ``report.html``; every file is written atomically (:mod:`tvsmc._io`).
 
 Metrics (per case and joint; see ``docs/config.md``):
 
@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -47,79 +47,19 @@ import numpy as np
 from . import metrics as mt
 from ._io import atomic_write_text
 from .experiment_config import Scenario
-from .report import (JOINT_METRICS, JSON_JOINT_KEYS, UNITS, _csv_text, _g, _scenario_record,  # noqa: F401
-                     figure_title, parameter_line, report_paths, summary, write_report)
+from .claims import check_claims
+from .outcomes import JOINT_METRICS, UNITS, CaseOutcome, ClaimOutcome, ScenarioOutcome
+from .scenario_report import (figure_title, metrics_csv, parameter_line, report_paths, scenario_record, summary,
+                              write_scenario_report)
 from .sim import SimulationResult, simulate_batch
 from .sim.result import ERROR_FLOOR, RUNAWAY_GROWTH
 from .trajectories import CircleReference, two_link_fk
 
-__all__ = ["CaseOutcome", "ClaimOutcome", "ScenarioOutcome", "JOINT_METRICS", "UNITS", "run_scenario", "check_claims", "write_scenario", "write_report",
-           "summary", "reproduce", "parameter_line", "figure_title", "invalidate", "report_paths", "scenario_paths"]
+__all__ = ["CaseOutcome", "ClaimOutcome", "ScenarioOutcome", "JOINT_METRICS", "UNITS", "run_scenario", "check_claims",
+           "write_scenario", "write_scenario_report", "summary", "reproduce", "parameter_line", "figure_title",
+           "invalidate", "report_paths", "scenario_paths"]
 
 _IDEAL_SAMPLES = 20001
-
-
-@dataclass(frozen=True, slots=True)
-class CaseOutcome:
-    """Metrics of one case.
-
-    Attributes
-    ----------
-    label, forcing : str
-    tf, tn : float, list of float or None
-    payload : float or None
-    status : str
-        ``"ok"`` or what stopped the run.
-    joints : tuple of dict
-        Per joint: metric name -> float or None (see :data:`JOINT_METRICS`).
-    extras : dict
-        Case-level values: ``error_growth`` (closed loop: the largest over the joints of
-        :meth:`tvsmc.SimulationResult.error_growth`);
-        ``contour_max_after``, ``contour_iae`` [m, m s] (circle); ``e_after_tf`` (max |e| over
-        [tf, T] of the ODE solved numerically), ``peak_f`` (ideal).
-    result : SimulationResult or None
-        The full run (closed loop) for the figures.
-    diverging : str
-        ``""`` when the error stays bounded, else why the case counts as diverging.
-    """
-
-    label: str
-    forcing: str
-    tf: object
-    tn: object
-    payload: float | None
-    status: str
-    joints: tuple
-    extras: dict
-    result: SimulationResult | None = None
-    diverging: str = ""
-
-
-@dataclass(frozen=True, slots=True)
-class ClaimOutcome:
-    """A claim, whether it held, and the numbers that decided it."""
-
-    claim: str
-    passed: bool
-    evidence: str
-    type: str
-
-
-@dataclass(frozen=True, slots=True)
-class ScenarioOutcome:
-    """Everything :func:`run_scenario` computed for one scenario."""
-
-    scenario: Scenario
-    cases: tuple[CaseOutcome, ...]
-    claims: tuple[ClaimOutcome, ...]
-
-    @property
-    def name(self) -> str:
-        return self.scenario.name
-
-    @property
-    def passed(self) -> bool:
-        return all(c.passed for c in self.claims)
 
 
 # --------------------------------------------------------------------------- running
@@ -150,7 +90,7 @@ def _closed_loop_outcome(case, br, T: float) -> CaseOutcome:
     res = br.result
     if br.status != "ok" or res is None:  # the message says where the run stopped
         why = str(getattr(br, "message", "") or br.status)
-        return CaseOutcome(case.label, case.forcing, case.tf, case.tn, case.payload, why, (), {}, res)
+        return CaseOutcome(case.label, case.law, case.forcing, case.tf, case.tn, case.payload, why, (), {}, res)
     T = min(mset["T"], float(res.t[-1]))
     m = res.metrics(T, mset["settling_fraction"])
     m["approach_time"] = _approach(res.t, res.e, mset["settling_fraction"], mset["approach_fraction"])
@@ -166,7 +106,7 @@ def _closed_loop_outcome(case, br, T: float) -> CaseOutcome:
         after = res.t >= mset["contour_after"]
         extras["contour_max_after"] = _num(ce[after].max()) if np.any(after) else None
         extras["contour_iae"] = _num(mt.iae(res.t, ce, T))
-    return CaseOutcome(case.label, case.forcing, case.tf, case.tn, case.payload, "ok", joints, extras, res,
+    return CaseOutcome(case.label, case.law, case.forcing, case.tf, case.tn, case.payload, "ok", joints, extras, res,
                        _divergence(res))
 
 
@@ -209,7 +149,7 @@ def _ideal_outcome(case, T_override: float | None) -> CaseOutcome:
     extras = {"peak_f": _num(np.max(np.abs(fn.value(t))))}
     if case.tf is not None and case.tf <= T:
         extras["e_after_tf"] = _num(_ode_error_after(fn, case.tf, T))
-    return CaseOutcome(case.label, case.forcing, case.tf, case.tn, None, "ok", (joint,), extras, None)
+    return CaseOutcome(case.label, case.law, case.forcing, case.tf, case.tn, None, "ok", (joint,), extras, None)
 
 
 def run_scenario(scenario: Scenario, T: float | None = None, workers: int | None = None,
@@ -246,84 +186,6 @@ def run_scenario(scenario: Scenario, T: float | None = None, workers: int | None
         cases = [_closed_loop_outcome(c, br, T or math.inf) for c, br in zip(scenario.cases, brs)]
     cases = tuple(cases)
     return ScenarioOutcome(scenario, cases, check_claims(scenario, cases))
-
-
-# --------------------------------------------------------------------------- claims
-def _per_joint(case: CaseOutcome, key: str) -> np.ndarray:
-    return np.array([np.nan if j[key] is None else j[key] for j in case.joints], dtype=float)
-
-
-def _phi(scenario: Scenario, label: str, n: int) -> np.ndarray:
-    """The boundary-layer thickness phi of a case, per joint [rad/s]."""
-    return np.broadcast_to(np.asarray(scenario.case(label).settings["controller"]["phi"], dtype=float), (n,))
-
-
-def _claim(spec, by: dict[str, CaseOutcome], scenario: Scenario) -> tuple[bool, str]:
-    p = spec.params
-    labels = p.get("cases") or [p[k] for k in ("case", "baseline", "reference") if k in p]
-    labels = list(dict.fromkeys(labels + [p[k] for k in ("case", "baseline", "reference") if k in p]))
-    broken = [f"{lab}: {by[lab].status}" for lab in labels if by[lab].status != "ok"]
-    if broken:
-        return False, "run did not finish: " + "; ".join(broken)
-    wild = [f"{lab}: {by[lab].diverging}" for lab in labels if by[lab].diverging]
-    if wild:
-        return False, "diverging: " + "; ".join(wild)
-    t = spec.type
-    if t == "no_reaching_phase":
-        parts, ok = [], True
-        for lab in p["cases"]:
-            phi = _phi(scenario, lab, len(by[lab].joints))
-            s0, sm, se = (_per_joint(by[lab], k) for k in ("sigma0", "max_sigma", "final_sigma"))
-            ratio, end = sm / phi, se / phi
-            ok &= bool(np.all(s0 <= p["sigma0_max"]) and np.all(ratio <= p["sigma_phi_max"]))
-            rising = " (at its largest at the end: still rising)" if np.any((se >= sm) & (sm > 0)) else ""
-            parts.append(f"{lab}: |sigma(0)| = {_g(s0)} rad/s, max |sigma| / phi = {_g(ratio)}, "
-                         f"at the end {_g(end)}{rising}")
-        return ok, "; ".join(parts)
-    if t in ("less_peak_torque", "less_sluggish"):
-        a, b = by[p["case"]], by[p["baseline"]]
-        if t == "less_sluggish":
-            ta, tb = _per_joint(a, "approach_time"), _per_joint(b, "approach_time")
-            return bool(np.all(ta < tb)), f"approach time {_g(ta)} s vs {_g(tb)} s"
-        sa, sb = _per_joint(a, "settling_time"), _per_joint(b, "settling_time")
-        pa, pb = _per_joint(a, "peak_torque"), _per_joint(b, "peak_torque")
-        same = bool(np.all(np.abs(sa - sb) <= p["settling_tolerance"] * sb))
-        less = bool(np.all(pa <= p["peak_ratio"] * pb))
-        return same and less, (f"settling time {_g(sa)} s vs {_g(sb)} s; peak |u| {_g(pa)} vs {_g(pb)} N m "
-                               f"(ratio {_g(pa / pb)})")
-    if t == "robust":
-        ref = _per_joint(by[p["reference"]], p["metric"])
-        rel = np.array([np.abs(_per_joint(by[lab], p["metric"]) - ref) / np.abs(ref) for lab in p["cases"]])
-        worst = float(np.max(rel))
-        vals = "; ".join(f"{lab}: {_g(_per_joint(by[lab], p['metric']))}" for lab in p["cases"])
-        return worst < p["tolerance"], f"{p['metric']} {vals}; largest relative change {100 * worst:.2f} %"
-    if t == "monotone":
-        v = np.array([_per_joint(by[lab], p["metric"]) for lab in p["cases"]])
-        d = np.diff(v, axis=0)
-        ok = bool(np.all(np.isfinite(v)) and np.all(d > 0 if p["order"] == "increasing" else d < 0))
-        return ok, f"{p['metric']}: " + "; ".join(f"{lab}: {_g(row)}" for lab, row in zip(p["cases"], v))
-    if t == "finite_time":
-        vals = [by[lab].extras.get("e_after_tf") for lab in p["cases"]]
-        ok = all(v is not None and v <= p["tol"] for v in vals)
-        return ok, "max |e| over [tf, T]: " + "; ".join(
-            f"{lab}: {'n/a' if v is None else f'{v:.3g}'}" for lab, v in zip(p["cases"], vals))
-    if t == "contour_error":
-        vals = [by[lab].extras.get("contour_max_after") for lab in p["cases"]]
-        ok = all(v is not None and v < p["max"] for v in vals)
-        return ok, "max contour error after the transient: " + "; ".join(
-            f"{lab}: {'n/a' if v is None else f'{v * 1e3:.3g} mm'}" for lab, v in zip(p["cases"], vals))
-    raise AssertionError(t)  # pragma: no cover
-
-
-def check_claims(scenario: Scenario, cases: Sequence[CaseOutcome]) -> tuple[ClaimOutcome, ...]:
-    """PASS or FAIL of each of the scenario's claims, computed from the case metrics."""
-    by = {c.label: c for c in cases}
-    out = []
-    for spec in scenario.claims:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            passed, evidence = _claim(spec, by, scenario)
-        out.append(ClaimOutcome(spec.text, bool(passed), evidence, spec.type))
-    return tuple(out)
 
 
 # --------------------------------------------------------------------------- output
@@ -369,8 +231,8 @@ def write_scenario(outcome: ScenarioOutcome, out_dir: str | Path, figures: bool 
     """
     sp = scenario_paths(out_dir, outcome.name)
     paths = {"csv": sp["csv"], "json": sp["json"]}
-    atomic_write_text(paths["csv"], _csv_text(outcome))
-    atomic_write_text(paths["json"], json.dumps(_scenario_record(outcome, full=True), indent=2) + "\n")
+    atomic_write_text(paths["csv"], metrics_csv(outcome))
+    atomic_write_text(paths["json"], json.dumps(scenario_record(outcome, full=True), indent=2) + "\n")
     if figures:
         import matplotlib.pyplot as plt
 
@@ -445,5 +307,5 @@ def reproduce(scenarios: Sequence[Scenario], out_dir: str | Path | None, figures
     outcomes = [run_scenario(s, T=T, workers=workers, progress=progress) for s in scenarios]
     if out_dir is not None:
         files = [write_scenario(o, out_dir, figures=figures, progress=progress) for o in outcomes]
-        write_report(outcomes, out_dir, files, elapsed=time.perf_counter() - t0)
+        write_scenario_report(outcomes, out_dir, files, elapsed=time.perf_counter() - t0)
     return outcomes

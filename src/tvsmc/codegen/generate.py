@@ -19,7 +19,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import __version__
+from .._version import __version__
 from .._io import atomic_write_text
 from ..control.gsmc import SlidingModeController
 from ..plants.two_link import TwoLinkModel

@@ -71,7 +71,8 @@ class SimulationResult:
         ``"ok"`` or, e.g., ``"state bound exceeded at step 812 (t = 0.0665 s)"``; the arrays
         then hold the samples up to that step.
     config : dict
-        Everything that produced the run (plant, controller, reference, hardware, settings).
+        Everything that produced the run: ``label``, ``plant``, ``controller``, ``reference``,
+        ``hardware`` and ``simulation`` (the :class:`SimulationConfig`).
     """
 
     t: np.ndarray
@@ -156,9 +157,9 @@ class SimulationResult:
 
         Needs pandas (the ``sweep`` extra).
         """
-        from ..sweep.frames import to_pandas
+        from .frames import result_frame
 
-        return to_pandas(self)
+        return result_frame(self)
 
     def plot(self, t_torque: float = 0.2):
         """Errors, torques over the first ``t_torque`` s and sigma; returns (fig, axes)."""

@@ -206,7 +206,7 @@ def _run(ex: Experiment, record_every: int, reuse: bool = False):
 
 def _config_dict(ex: Experiment) -> dict:
     return {"label": ex.label, "plant": ex.plant, "controller": ex.controller, "reference": ex.reference,
-            "hardware": ex.hardware, "config": ex.config}
+            "hardware": ex.hardware, "simulation": ex.config}
 
 
 def _to_result(ex: Experiment, status: Status, message: str, rec: dict, q_d: np.ndarray, every: int = 1,
@@ -253,9 +253,9 @@ class BatchResult:
 
         For a whole batch: ``tvsmc.sweep.to_pandas(batch)``.
         """
-        from ..sweep.frames import to_pandas
+        from .frames import batch_frame
 
-        return to_pandas([self])
+        return batch_frame([self])
 
 
 def _member(ex: Experiment, keep: str, record_every: int, T: float) -> BatchResult:

@@ -20,8 +20,8 @@ Examples
 from .frames import to_pandas
 from .plan import Plan, Run, make_plan
 from .run import SweepOutcome, run_sweep
-from .spec import METRICS, SweepSpec, content_key, parse_sweep
+from .spec import METRICS, SweepSpec, run_key, parse_sweep
 from .store import read_results
 
-__all__ = ["parse_sweep", "make_plan", "run_sweep", "read_results", "to_pandas", "content_key", "Plan", "Run",
+__all__ = ["parse_sweep", "make_plan", "run_sweep", "read_results", "to_pandas", "run_key", "Plan", "Run",
            "SweepSpec", "SweepOutcome", "METRICS"]

@@ -5,41 +5,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
+from ..sim.frames import batch_frame, result_frame
 
 __all__ = ["to_pandas"]
-
-_SERIES = ("q", "qd", "q_meas", "qd_meas", "q_d", "e", "u_cmd", "u", "s", "sigma", "f")
-
-
-def _result_frame(res):
-    import pandas as pd
-
-    data = {"t": np.asarray(res.t)}
-    for name in _SERIES:
-        arr = getattr(res, name, None)
-        if arr is None:
-            continue
-        arr = np.asarray(arr)
-        if arr.ndim == 1:
-            data[name] = arr
-        else:
-            for j in range(arr.shape[1]):
-                data[f"{name}_{j + 1}"] = arr[:, j]
-    return pd.DataFrame(data)
-
-
-def _batch_frame(batch: Sequence):
-    import pandas as pd
-
-    rows = []
-    for i, br in enumerate(batch):
-        row = {"index": i, "label": br.label, "status": br.status, "ok": br.ok}
-        for name, v in (br.metrics or {}).items():
-            for j, x in enumerate(np.atleast_1d(v)):
-                row[f"{name}_{j + 1}"] = float(x)
-        rows.append(row)
-    return pd.DataFrame(rows)
 
 
 def to_pandas(obj):
@@ -59,8 +27,8 @@ def to_pandas(obj):
 
         return read_results(obj).to_pandas()
     if hasattr(obj, "t") and hasattr(obj, "status"):
-        return _result_frame(obj)
+        return result_frame(obj)
     if isinstance(obj, Sequence) and all(hasattr(b, "metrics") and hasattr(b, "status") for b in obj):
-        return _batch_frame(obj)
+        return batch_frame(obj)
     raise ValueError(f"to_pandas: obj = {type(obj).__name__} is invalid: must be a SimulationResult, a list of "
                      "BatchResult or a sweep folder")

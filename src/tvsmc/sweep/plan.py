@@ -1,10 +1,10 @@
-"""The plan of a sweep: every run (index, case, swept values, content key), validated up front.
+"""The plan of a sweep: every run (index, case, swept values, run key), validated up front.
 
 :func:`make_plan` parses the scenario once per selected case, checks every swept key and value
 against the schema (each grid value and the ends of each distribution, by parsing the scenario
 with that value: an unknown key or an out-of-range value is a named :class:`ValueError` before
 anything is written), normalises the values as the schema does (``0`` -> ``0.0`` for a float
-key), and keys each run by :func:`tvsmc.sweep.spec.content_key` of its merged settings. Making a
+key), and keys each run by :func:`tvsmc.sweep.spec.run_key` of its merged settings. Making a
 plan does not parse one scenario per run, so planning 10,000 runs takes well under a second.
 """
 
@@ -22,7 +22,7 @@ __all__ = ["Run", "Plan", "make_plan", "definition_hash", "value_type"]
 
 @dataclass(frozen=True, slots=True)
 class Run:
-    """One planned run: its position, case label, swept values and content key.
+    """One planned run: its position, case label, swept values and run key.
 
     ``overrides`` are the swept values by column (dotted key, maybe indexed: ``K[1]``);
     ``applied`` the same as whole values set in the document (an indexed key becomes the

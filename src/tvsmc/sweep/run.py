@@ -1,7 +1,7 @@
 """Run a planned sweep into its output folder, resuming what is already there.
 
 :func:`run_sweep` takes the lock of ``DIR``, checks that ``DIR`` holds this sweep (same
-definition hash) or nothing, writes the manifest, skips every run whose content key is already
+definition hash) or nothing, writes the manifest, skips every run whose run key is already
 in a part file, and writes each finished chunk as a new part file. Killing it at any moment
 loses at most the chunks in flight.
 """
@@ -13,7 +13,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import __version__
+from .._version import __version__
 from .plan import Plan
 from .runner import metric_columns, run_chunk, run_one
 from .spec import canonical_json

@@ -10,7 +10,8 @@ DAC) of the same run:
 * ``peak_command`` = max_k |u_cmd_k|  [N m];
 * ``limit_ratio``  = peak_command / torque_limit (NaN without limits): <= 1 means the
   motors were never asked for more than they can give;
-* ``time_at_limit`` = Ts * #{k : |u_cmd_k| > torque_limit}  [s], the time spent saturated.
+* ``time_at_limit``: the time the command spends at or beyond the torque limit [s]
+  (:func:`tvsmc.compare.metrics.time_at_limit`, the one definition).
 
 (The applied torque is clipped to the limit, so its peak, ``peak_torque``, can never show a
 design that needs more.)
@@ -24,6 +25,7 @@ import time
 
 import numpy as np
 
+from ..compare.metrics import time_at_limit
 from ..experiment_config import parse_scenario
 from ..sim import simulate_batch
 from .spec import METRICS, apply_overrides
@@ -66,7 +68,7 @@ def run_one(doc: dict, source: str, case: str, overrides: dict, n_joints: int, d
         peak = u_cmd.max(axis=0)
         mets["peak_command"] = peak
         mets["limit_ratio"] = np.where(np.isfinite(lim), peak / lim, np.nan)
-        mets["time_at_limit"] = (u_cmd > lim).sum(axis=0) * cs.settings["simulation"]["Ts"]
+        mets["time_at_limit"] = time_at_limit(br.result.t, br.result.u_cmd, np.where(np.isfinite(lim), lim, np.inf))
     status = str(br.status)
     out = (status, mets, time.perf_counter() - t0)
     return out + (str(getattr(br, "message", status)),) if detail else out

@@ -1,4 +1,4 @@
-"""The ``[sweep]`` table of a scenario: what to vary, how to sample it, and the content key.
+"""The ``[sweep]`` table of a scenario: what to vary, how to sample it, and the run key.
 
 A sweep is a scenario (any closed-loop scenario file) plus::
 
@@ -49,7 +49,7 @@ import numpy as np
 from .samplers import SAMPLERS, Distribution
 
 __all__ = ["SweepParam", "SweepSpec", "MetricBound", "Question", "parse_sweep", "parse_bound", "split_key",
-           "apply_overrides", "merge_settings", "base_document", "canonical_json", "content_key", "METRICS", "EXTRA_METRICS"]
+           "apply_overrides", "merge_settings", "base_document", "canonical_json", "run_key", "METRICS", "EXTRA_METRICS"]
 
 try:  # the simulator's per-joint metrics (names only; the values come from simulate_batch)
     from ..sim.result import METRIC_NAMES as _SIM_METRICS
@@ -358,7 +358,7 @@ def canonical_json(obj) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False, ensure_ascii=True)
 
 
-def content_key(settings: dict) -> str:
+def run_key(settings: dict) -> str:
     """sha256 (hex) of the canonical JSON of a run's fully merged configuration.
 
     ``settings`` is section -> key -> value after every default and override is applied (as in

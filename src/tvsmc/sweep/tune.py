@@ -263,7 +263,7 @@ def run_tune(doc: dict, source: str, out, workers: int | None = None, trials: in
                               out, workers, progress))
     sweep_answer = _sweep_answer(compare) if compare else None
     lines = _lines(results, spec, sweep_answer)
-    report = _write_report(out, results, spec, lines, sweep_answer)
+    report = _write_tune_report(out, results, spec, lines, sweep_answer)
     return {"out": str(out), "definition": defn, "studies": results, "compare": sweep_answer, "lines": lines,
             "report": report}
 
@@ -455,11 +455,11 @@ def _pareto(path: Path, trials, front, label: str) -> Path:
 
 
 def _sweep_answer(sweep_dir) -> dict:
-    from .report import write_report
+    from .sweep_report import write_sweep_report
 
     p = Path(sweep_dir) / "report" / "summary.json"
     if not p.exists():
-        write_report(sweep_dir)
+        write_sweep_report(sweep_dir)
     ans = json.loads(p.read_text(encoding="utf-8")).get("answer")
     if ans is None:
         raise ValueError(f"tune: --compare {sweep_dir}: the sweep has no [sweep.question] to compare with")
@@ -510,7 +510,7 @@ def _compare_line(r, sweep) -> str:
             + ("consistent (within one grid step)" if agree else "NOT consistent (differ by more than one grid step)"))
 
 
-def _write_report(out: Path, results, spec, lines, sweep) -> str:
+def _write_tune_report(out: Path, results, spec, lines, sweep) -> str:
     import base64
     import html
 

@@ -1,6 +1,6 @@
 """The report of a sweep: distributions, worst cases, failure rate, sensitivity, the answer.
 
-:func:`write_report` reads a sweep folder and writes ``DIR/report/``:
+:func:`write_sweep_report` reads a sweep folder and writes ``DIR/report/``:
 
 * ``distributions.png``: a histogram of each metric per joint (finished runs);
 * ``sensitivity.png``: Spearman rank correlation of each metric (per joint) with each numeric
@@ -25,7 +25,7 @@ from .question import answer_question, joint_columns
 from .spec import parse_sweep
 from .store import Store, read_results
 
-__all__ = ["write_report", "sensitivity", "summarise"]
+__all__ = ["write_sweep_report", "sensitivity", "summarise"]
 
 _SHOWN = ("iae", "itae", "settling_time", "peak_torque", "peak_command", "limit_ratio", "time_at_limit",
           "final_error", "chattering")
@@ -180,7 +180,7 @@ def _answer_lines(ans: dict) -> list[str]:
     return lines
 
 
-def write_report(out) -> dict:
+def write_sweep_report(out) -> dict:
     """Write ``out/report/`` (see the module docstring); return its paths and the answer lines."""
     store = Store(out)
     man = store.manifest()

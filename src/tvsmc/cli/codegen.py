@@ -25,12 +25,12 @@ def add_commands(sub) -> None:
     g.add_argument("--out", metavar="DIR", required=True, help="output folder (created if missing)")
     g.add_argument("--float32", action="store_true", help="tvsmc_real is float instead of double")
     g.add_argument("--force", action="store_true", help="overwrite existing files in DIR")
-    g.set_defaults(func=_cmd_codegen)
+    g.set_defaults(func=cmd_codegen)
 
 
-def _cmd_codegen(args: argparse.Namespace) -> int:
-    from .codegen import generate, write_code
-    from .experiment_config import load_scenario
+def cmd_codegen(args: argparse.Namespace) -> int:
+    from ..codegen import generate, write_code
+    from ..experiment_config import load_scenario
 
     scn = load_scenario(args.config)
     if scn.kind != "closed_loop":

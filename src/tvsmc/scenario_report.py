@@ -1,9 +1,10 @@
-"""Tables and the report: parameters read from a scenario, records, CSV, ``report.md`` / ``.html``.
+"""A scenario run's tables and report: parameters read from a scenario, records, CSV, ``report.md`` / ``.html``.
 
-The output side of :mod:`tvsmc.reproduce`: :func:`parameter_line` (the parameters that every
-figure title and report heading shows, read from the configuration), the metrics records
+The output side of :mod:`tvsmc.reproduce` (``tvsmc reproduce`` and ``tvsmc simulate``; a
+sweep's report is :mod:`tvsmc.sweep.sweep_report`): :func:`parameter_line` (the parameters that
+every figure title and report heading shows, read from the configuration), the metrics records
 (``metrics.json``, ``summary.json``, :func:`summary`), the CSV table with a unit in every
-header, and :func:`write_report`. Every file is written atomically (:mod:`tvsmc._io`).
+header, and :func:`write_scenario_report`. Every file is written atomically (:mod:`tvsmc._io`).
 """
 
 from __future__ import annotations
@@ -15,30 +16,17 @@ import html
 import io
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from ._io import atomic_write_text
+from .experiment_config import Scenario
+from .outcomes import JOINT_METRICS, JSON_JOINT_KEYS, UNITS, CaseOutcome, ScenarioOutcome
 from .sim.result import ERROR_FLOOR, RUNAWAY_GROWTH
 
-if TYPE_CHECKING:  # annotations only: tvsmc.reproduce imports this module
-    from .experiment_config import Scenario
-    from .reproduce import CaseOutcome, ScenarioOutcome
-
-__all__ = ["JOINT_METRICS", "JSON_JOINT_KEYS", "UNITS", "parameter_line", "figure_title", "summary",
-           "write_report", "report_paths"]
-
-#: Per-joint metrics, in table order.
-JOINT_METRICS = ("iae", "itae", "settling_time", "approach_time", "peak_torque", "final_error", "chattering",
-                 "sigma0", "max_sigma", "final_sigma")
-#: Unit of every metric, case field and extra (CSV headers, report tables, metrics.json).
-UNITS = {"iae": "rad s", "itae": "rad s^2", "settling_time": "s", "approach_time": "s", "peak_torque": "N m",
-         "final_error": "rad", "chattering": "N m/s", "sigma0": "rad/s", "max_sigma": "rad/s",
-         "final_sigma": "rad/s", "tf": "s", "tn": "s", "payload": "kg", "contour_max_after": "m",
-         "contour_iae": "m s", "e_after_tf": "rad", "peak_f": "rad/s", "error_growth": "1"}
-#: The per-joint keys of ``tvsmc reproduce --json`` (fixed by the issue).
-JSON_JOINT_KEYS = ("iae", "itae", "settling_time", "peak_torque", "final_error")
+__all__ = ["parameter_line", "figure_title", "summary", "scenario_record", "metrics_csv", "write_scenario_report",
+           "report_paths"]
 
 def _g(x) -> str:
     a = np.atleast_1d(np.asarray(x, dtype=float))
@@ -112,7 +100,7 @@ def figure_title(scenario: Scenario) -> str:
 
 
 def _case_record(c: CaseOutcome, full: bool) -> dict:
-    rec = {"label": c.label, "forcing": c.forcing, "tf": c.tf, "tn": c.tn, "payload": c.payload}
+    rec = {"label": c.label, "law": c.law, "forcing": c.forcing, "tf": c.tf, "tn": c.tn, "payload": c.payload}
     keys = JOINT_METRICS if full else JSON_JOINT_KEYS
     rec["joints"] = [{k: j[k] for k in keys} for j in c.joints]
     if full:
@@ -122,7 +110,8 @@ def _case_record(c: CaseOutcome, full: bool) -> dict:
     return rec
 
 
-def _scenario_record(o: ScenarioOutcome, full: bool) -> dict:
+def scenario_record(o: ScenarioOutcome, full: bool) -> dict:
+    """A scenario's record: ``metrics.json`` (``full``) or its entry of ``summary.json``."""
     rec = {"name": o.name}
     if full:
         rec.update(title=o.scenario.title, parameters=parameter_line(o.scenario), description=o.scenario.description,
@@ -140,17 +129,18 @@ def summary(outcomes: Sequence[ScenarioOutcome]) -> dict:
     [{"iae", "itae", "settling_time", "peak_torque", "final_error"}, ...]}], "claims":
     [{"claim", "passed"}]}]}``; a value that does not apply or is not finite is null.
     """
-    return {"scenarios": [_scenario_record(o, full=False) for o in outcomes]}
+    return {"scenarios": [scenario_record(o, full=False) for o in outcomes]}
 
 
-def _csv_text(o: ScenarioOutcome) -> str:
+def metrics_csv(o: ScenarioOutcome) -> str:
+    """The ``metrics.csv`` of one scenario: a row per case and joint, a unit in every header."""
     buf = io.StringIO()
     extras = sorted({k for c in o.cases for k in c.extras})
     w = csv.writer(buf, lineterminator="\n")
     def head(k):
         return f"{k} [{UNITS[k]}]" if k in UNITS else k
 
-    w.writerow(["scenario", "case", "forcing", *(head(k) for k in ("tf", "tn", "payload")), "status", "diverging",
+    w.writerow(["scenario", "case", "law", "forcing", *(head(k) for k in ("tf", "tn", "payload")), "status", "diverging",
                 "joint", *(head(k) for k in JOINT_METRICS), *(head(k) for k in extras)])
 
     def cell(v):
@@ -162,12 +152,12 @@ def _csv_text(o: ScenarioOutcome) -> str:
 
     for c in o.cases:
         for j, jm in enumerate(c.joints or [{}]):
-            w.writerow([o.name, c.label, c.forcing, cell(c.tf), cell(c.tn), cell(c.payload), c.status, c.diverging, j + 1,
+            w.writerow([o.name, c.label, c.law, cell(c.forcing), cell(c.tf), cell(c.tn), cell(c.payload), c.status, c.diverging, j + 1,
                         *(cell(jm.get(k)) for k in JOINT_METRICS), *(cell(c.extras.get(k)) for k in extras)])
     return buf.getvalue()
 
 
-_HEAD = ("case", "forcing", "tf [s]", "tn [s]", "payload [kg]", "joint", "IAE [rad s]", "ITAE [rad s^2]",
+_HEAD = ("case", "law", "forcing", "tf [s]", "tn [s]", "payload [kg]", "joint", "IAE [rad s]", "ITAE [rad s^2]",
          "t_s 5 % [s]", "approach [s]", "peak abs(u) [N m]", "final abs(e) [rad]", "chattering [N m/s]")
 
 
@@ -180,11 +170,11 @@ def _rows(o: ScenarioOutcome) -> list[list[str]]:
 
     rows = []
     for c in o.cases:
-        head = [c.label, c.forcing, lst(c.tf), lst(c.tn), lst(c.payload)]
+        head = [c.label, c.law, c.forcing or "-", lst(c.tf), lst(c.tn), lst(c.payload)]
         if c.status != "ok":
-            rows.append(head + ["-", c.status] + ["-"] * (len(_HEAD) - 7))
+            rows.append(head + ["-", c.status] + ["-"] * (len(_HEAD) - 8))
         if c.diverging:
-            rows.append(head + ["-", "DIVERGING: " + c.diverging] + ["-"] * (len(_HEAD) - 7))
+            rows.append(head + ["-", "DIVERGING: " + c.diverging] + ["-"] * (len(_HEAD) - 8))
         for j, m in enumerate(c.joints):
             rows.append(head + [str(j + 1) if o.scenario.kind != "ideal" else "e", f(m["iae"]), f(m["itae"]),
                          f(m["settling_time"]), f(m["approach_time"]), f(m["peak_torque"]), f(m["final_error"], "{:.2e}"),
@@ -248,7 +238,7 @@ def _other_folders(out: Path, outcomes: Sequence[ScenarioOutcome]) -> list[str]:
         return []
 
 
-def write_report(outcomes: Sequence[ScenarioOutcome], out_dir: str | Path, files: Sequence[dict],
+def write_scenario_report(outcomes: Sequence[ScenarioOutcome], out_dir: str | Path, files: Sequence[dict],
                  elapsed: float | None = None) -> dict[str, Path]:
     """Write ``report.md``, a self-contained ``report.html`` (figures embedded) and ``summary.json``.
 
@@ -256,7 +246,7 @@ def write_report(outcomes: Sequence[ScenarioOutcome], out_dir: str | Path, files
     :func:`parameter_line`); folders of other scenarios found in ``out_dir`` are named as not
     part of this report.
     """
-    from . import __version__
+    from ._version import __version__
 
     out = Path(out_dir)
     n_pass = sum(c.passed for o in outcomes for c in o.claims)

@@ -3,7 +3,7 @@
 * ``tvsmc compare CONFIG.toml [--out DIR] [--json] [--no-figures]``: a comparison file (a
   scenario with a ``[compare]`` table, :mod:`tvsmc.compare`); start from
   ``tvsmc scenarios --write compare my.toml``;
-* ``tvsmc reproduce compare``: the built-in comparison (:func:`reproduce_builtin`).
+* ``tvsmc reproduce compare``: the built-in comparison (:func:`reproduce_builtin`, used by :mod:`tvsmc.cli.reproduce`).
 
 Writes ``DIR/<name>/{metrics.csv, metrics.json, report.md, <name>.png, <name>.pdf}`` and prints
 the table and the claims (or one JSON object with ``--json``). Exit status 0 when every claim
@@ -28,11 +28,12 @@ def add_commands(sub) -> None:
     c.add_argument("--out", metavar="DIR", default="results", help="output folder (default: results)")
     c.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     c.add_argument("--no-figures", action="store_true", help="skip the figure")
-    c.set_defaults(func=_cmd_compare)
+    c.set_defaults(func=cmd_compare)
 
 
-def _run(scn, cfg, args) -> int:
-    from .compare import run_comparison, summary, table_rows, write_comparison
+def run_compare(scn, cfg, args) -> int:
+    """Tune, run and write one comparison with the options of ``compare``; the exit status."""
+    from ..compare import run_comparison, summary, table_rows, write_comparison
 
     t0 = time.perf_counter()
     bar = None
@@ -61,20 +62,20 @@ def _run(scn, cfg, args) -> int:
     return 0 if all(cl["passed"] for cl in comp.claims) else 1
 
 
-def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import load_comparison
+def cmd_compare(args: argparse.Namespace) -> int:
+    from ..compare import load_comparison
 
     scn, cfg = load_comparison(args.config)
-    return _run(scn, cfg, args)
+    return run_compare(scn, cfg, args)
 
 
 def reproduce_builtin(name: str, args: argparse.Namespace) -> int:
     """Run the built-in comparison ``name`` (``tvsmc reproduce compare``) with reproduce's options."""
-    from . import scenarios
-    from .compare import load_comparison
+    from .. import scenarios
+    from ..compare import load_comparison
 
     why = scenarios.missing(name)  # e.g. compare_ur5 without the urdf extra (as reproduce does for ur5)
     if why is not None:
         raise ValueError(f"reproduce: scenario {name!r} {why}")
     scn, cfg = load_comparison(scenarios.text(name), source=f"{name}.toml")
-    return _run(scn, cfg, args)
+    return run_compare(scn, cfg, args)

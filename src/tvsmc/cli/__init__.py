@@ -1,0 +1,61 @@
+"""Command-line interface: ``tvsmc design``, ``tvsmc simulate``, ``tvsmc reproduce``, ...
+
+One module per command (:mod:`tvsmc.cli.design`, :mod:`~tvsmc.cli.simulate`,
+:mod:`~tvsmc.cli.reproduce`, :mod:`~tvsmc.cli.scenarios`, :mod:`~tvsmc.cli.compare`,
+:mod:`~tvsmc.cli.sweep`, :mod:`~tvsmc.cli.tune`, :mod:`~tvsmc.cli.codegen`), what they share in
+:mod:`tvsmc.cli.common`. Each module's ``add_commands(sub)`` registers its sub-parser.
+
+Bad input prints one line ``tvsmc: error: ...`` naming the field, the value and what is
+allowed, without a traceback, and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from .common import Parser, UsageError
+
+__all__ = ["main", "build_parser", "COMMANDS"]
+
+#: The sub-commands, in the order ``tvsmc --help`` lists them; each is the module ``tvsmc.cli.<name>``.
+COMMANDS = ("design", "reproduce", "simulate", "scenarios", "compare", "sweep", "tune", "codegen")
+
+
+def build_parser() -> Parser:
+    """The ``tvsmc`` parser with every sub-command of :data:`COMMANDS`."""
+    from .._version import __version__
+    from . import codegen, compare, design, reproduce, scenarios, simulate, sweep, tune
+
+    modules = {"design": design, "reproduce": reproduce, "simulate": simulate, "scenarios": scenarios,
+               "compare": compare, "sweep": sweep, "tune": tune, "codegen": codegen}
+
+    p = Parser(prog="tvsmc", description="Finite-time sliding-mode control of robot manipulators.")
+    p.add_argument("--version", action="version", version=f"tvsmc {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                           help=f"{', '.join(COMMANDS)} (tvsmc COMMAND --help)")
+    for name in COMMANDS:
+        modules[name].add_commands(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``tvsmc argv``; return the exit status (0 done, 1 a claim failed, 2 bad input, 130 interrupted)."""
+    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    commands = set(COMMANDS)
+    try:
+        if argv and argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version") \
+                and not commands & set(argv):
+            raise UsageError(f"unrecognized arguments: {' '.join(argv)}; give a command first: "
+                             f"{', '.join(sorted(commands))} (see: tvsmc --help)")
+        args, extra = parser.parse_known_args(argv)
+        if extra:  # name the sub-command whose options were wrong, not the top level
+            raise UsageError(f"{args.command}: unrecognized arguments: {' '.join(extra)} "
+                             f"(see: tvsmc {args.command} --help)")
+        return int(args.func(args) or 0)
+    except (ValueError, OSError) as exc:
+        print(f"tvsmc: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("tvsmc: interrupted", file=sys.stderr)
+        return 130
