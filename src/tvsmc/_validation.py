@@ -39,6 +39,9 @@ def as_float_array(owner: str, name: str, value, *, shape: tuple | None = None) 
     shape : tuple of int, optional
         Required shape; ``None`` accepts any shape.
     """
+    if isinstance(value, (str, bytes)) or (isinstance(value, (list, tuple)) and any(
+            isinstance(v, (str, bytes)) for v in np.ravel(np.asarray(value, dtype=object)))):
+        raise ValueError(f"{owner}: {name} = {value!r} is invalid: must be a real number or array, not text")
     try:
         # a copy in C order: a frozen parameter object must not share (and so follow) the
         # caller's array, and the compiled code gets one array type whatever was passed

@@ -106,6 +106,14 @@ def design(c, e0, de0, tf, tn, T: float = 1.0) -> Design:
     )
 
 
+def _need_motion(owner: str, e0: float, de0: float) -> None:
+    """e0 = de0 = 0: the error is zero from the start and stays so for every tf (e'' = 0): the
+    inverse design has no smallest tf or tn to find (the search would return its first grid point)."""
+    if e0 == 0.0 and de0 == 0.0:
+        raise ValueError(f"{owner}: e0 = 0 and de0 = 0 is invalid for an inverse design: the error is zero from the "
+                         "start, every tf meets any bound; give the initial error e0 (or de0) of the motion to design")
+
+
 def _first_feasible(xs: np.ndarray, peak_of, bound: float):
     """Index of the first x in xs with peak_of(x) <= bound, or None."""
     for i, x in enumerate(xs):
@@ -146,6 +154,7 @@ def min_terminal_time(c, e0, de0, max_error_accel, tn_ratio: float = 0.5, tf_max
     require(A > 0, owner, "max_error_accel", A, "be > 0 [rad/s^2]")
     require((r > 0) & (r < 1), owner, "tn_ratio", r, "satisfy 0 < tn_ratio < 1")
     require(tf_max > 1e-4, owner, "tf_max", tf_max, "be > 1e-4 s")
+    _need_motion(owner, e0, de0)
 
     def peak_of(tf: float) -> float:
         return peak_error_accel(TimeVaryingForcing(c, e0, de0, tf, r * tf))
@@ -176,6 +185,7 @@ def min_switching_time(c, e0, de0, tf, max_error_accel, xtol: float = 1e-6) -> D
     A = _scalar(owner, "max_error_accel", max_error_accel)
     require(A > 0, owner, "max_error_accel", A, "be > 0 [rad/s^2]")
     require(tf > 0, owner, "tf", tf, "be > 0")
+    _need_motion(owner, e0, de0)
 
     def peak_of(tn: float) -> float:
         return peak_error_accel(TimeVaryingForcing(c, e0, de0, tf, tn))

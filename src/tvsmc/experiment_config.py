@@ -277,6 +277,9 @@ def _build_closed_loop(kp, s: dict, base_dir: Path | None = None) -> tuple:
     joints = _Joints(kp, s, n, s["plant"]["type"])
     cfg = _wrap(kp("simulation"), lambda: SimulationConfig(sim["T"], sim["Ts"], sim["substeps"], joints("simulation", "q0", 0.0),
                                                           joints("simulation", "qd0", 0.0), sim["state_bound"], 1))
+    if sim.get("record_every", 1) > max(1, round(cfg.T / cfg.Ts)):
+        raise _bad(kp("simulation", "record_every"), sim["record_every"], f"be <= the run's {round(cfg.T / cfg.Ts)} "
+                   "control periods (simulation.T / simulation.Ts): else the figures show only t = 0")
     if s["metrics"]["T"] > cfg.T + 1e-12:
         raise _bad(kp("metrics", "T"), s["metrics"]["T"], f"be <= simulation.T = {cfg.T:g} [s]")
     model = _wrap(kp("controller", "model_payload"), lambda: plant.with_payload(ctl["model_payload"]))
@@ -571,6 +574,8 @@ def load_scenario(path_or_text: str | Path, source: str | None = None) -> Scenar
         A missing file, invalid TOML or an invalid value, naming the key path.
     """
     base_dir = None
+    if not isinstance(path_or_text, (str, Path)):
+        raise TypeError(f"load_scenario: path_or_text = {path_or_text!r} is invalid: must be a path or TOML text")
     if isinstance(path_or_text, str) and "\n" in path_or_text:
         text, src = path_or_text, source or "<text>"
     else:

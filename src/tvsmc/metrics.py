@@ -151,6 +151,8 @@ def settling_time(t, x, band=None, fraction: float = 0.05, reference=None) -> np
     """
     t, x = _sampled("settling_time", t, x, None)
     if band is None:
+        require(0.0 < float(as_float_array("settling_time", "fraction", fraction)) < 1.0, "settling_time", "fraction",
+                fraction, "satisfy 0 < fraction < 1")
         ref = x[0] if reference is None else as_float_array("settling_time", "reference", reference)
         band = fraction * np.abs(ref)
     band = np.broadcast_to(as_float_array("settling_time", "band", band), x.shape[1:])

@@ -110,13 +110,16 @@ def _counts_rad(res) -> float | None:
 
 
 def plot_results(results: Sequence, labels: Sequence[str], t_torque: float = 0.2, t_error: float = 1.0,
-                 title: str | None = None, tf: Sequence[float] = (), nominal: str | None = None):
+                 title: str | None = None, tf: Sequence[float] = (), nominal: str | None = None,
+                 case_tf: Sequence[float | None] | None = None):
     """Closed-loop responses in the paper's layout, plus a magnified view of the final error.
 
-    Rows: e1, e2 over [0, t_error]; u1, u2 over [0, t_torque]; sigma1, sigma2 over [0, t_error];
-    e1, e2 in mrad over the last part of the window (from the largest tf, at most from 80 % of
-    it; else the last 40 %), scaled to +-max(6 counts, 1.5 x the largest final |e|) with dashed
-    lines at +-1 encoder count, where the few-count residual of the hardware loop is visible.
+    Rows: e1, e2 over [0, t_error]; u1, u2 over [0, t_torque]; sigma1, sigma2 over [0, t_error]
+    (for more than three joints the layout is transposed: a row of four panels per joint);
+    e1, e2 in mrad after convergence: each case from its own terminal time (``case_tf``; a case
+    without one from the smallest tf, else over the last 40 %), scaled to +-max(6 counts, 1.5 x
+    the largest |e| shown) with dashed lines at +-1 encoder count, where the few-count residual
+    of the hardware loop is visible. Both legends name the same terminal times.
 
     Parameters
     ----------
@@ -133,6 +136,8 @@ def plot_results(results: Sequence, labels: Sequence[str], t_torque: float = 0.2
         Terminal times [s] to mark (dotted, labelled) in the error, sigma and magnified panels.
     nominal : str, optional
         The label of the nominal case; its legend entry says "(nominal)".
+    case_tf : sequence of float or None, optional
+        Per result, the time after which its magnified error is drawn (its terminal time).
 
     Returns
     -------
@@ -141,33 +146,45 @@ def plot_results(results: Sequence, labels: Sequence[str], t_torque: float = 0.2
     if len(results) != len(labels):
         raise ValueError(f"plot_results: {len(results)} results but {len(labels)} labels")
     n = results[0].e.shape[1] if results else 2
-    fig, axes = plt.subplots(4, n, figsize=(5 * n if n <= 2 else 3.3 * n, 11), constrained_layout=True, squeeze=False)
+    if n <= 3:  # the paper's layout: a column of panels per joint
+        fig, axes = plt.subplots(4, n, figsize=(5 * n, 11), constrained_layout=True, squeeze=False)
+    else:  # 6- and 7-joint arms: a row per joint, so that every panel keeps a legible size
+        fig, grid = plt.subplots(n, 4, figsize=(15, 2.4 * n + 1), constrained_layout=True, squeeze=False)
+        axes = grid.T  # axes[quantity, joint] either way
     t_end = min([t_error] + [float(r.t[-1]) for r in results]) if results else t_error
     tf = sorted({float(x) for x in tf if x <= t_end * (1 + 1e-12)})
-    z0 = min(tf[-1] if tf else 0.6 * t_end, 0.8 * t_end)  # from the last tf: every case has converged
-    for res, lab in zip(results, labels):
+    z0 = min(tf[0] if tf else 0.6 * t_end, 0.8 * t_end)  # the magnified window: from the first tf
+    starts = list(case_tf) if case_tf is not None else [None] * len(results)
+    if len(starts) != len(results):
+        raise ValueError(f"plot_results: {len(results)} results but {len(starts)} case_tf")
+    shown_max = np.zeros(n)
+    for res, lab, start in zip(results, labels, starts):
         lab = f"{lab} (nominal)" if nominal is not None and lab == nominal else lab
         _joint_panels(axes[0], res.t, res.e, lab, t_error)
         _joint_panels(axes[1], res.t, res.u, lab, t_torque)
         sv = res.diagnostics.get("sigma", res.diagnostics.get("s"))  # laws without sigma: their s, or none
         if sv is not None:
             _joint_panels(axes[2], res.t, sv, lab, t_error)
-        w = (res.t >= z0) & (res.t <= t_end * (1 + 1e-12))
+        a = z0 if start is None else max(z0, float(start))  # each case after its own convergence
+        w = (res.t >= a - 1e-12) & (res.t <= t_end * (1 + 1e-12))
         for j, ax in enumerate(axes[3]):
             ax.plot(res.t[w], 1e3 * res.e[w, j], label=lab)
+            if np.any(w):
+                shown_max[j] = max(shown_max[j], float(np.max(np.abs(res.e[w, j]))))
     count = _counts_rad(results[0]) if results else None
-    # the magnified panels show the residual: +-max(6 counts, 1.5 x the largest final |e|)
+    # the magnified panels show the residual: +-max(6 counts, 1.1 x the largest |e| drawn): nothing clipped
     for j, ax in enumerate(axes[3]):
-        final = max((abs(float(r.e[min(int(np.searchsorted(r.t, t_end, side="right")), len(r.t)) - 1, j]))
-                     for r in results), default=0.0)
-        half = 1e3 * max(6 * (count or 0.0), 1.5 * final, 1e-3)
+        half = 1e3 * max(6 * (count or 0.0), 1.1 * shown_max[j], 1e-3)
         ax.set_ylim(-half, half)
+        ax.set_xlim(z0, t_end)
     for j in range(n):
         axes[0, j].set_ylabel(f"e{j + 1} [rad]")
         axes[1, j].set_ylabel(f"u{j + 1} [N m]")
         axes[2, j].set_ylabel(f"sigma{j + 1} [rad/s]")
         axes[3, j].set_ylabel(f"e{j + 1} [mrad]")
-        axes[3, j].set_title(f"final error, magnified (t >= {z0:.3g} s)", fontsize=9)
+        at_end = [x for x in tf if x >= t_end * (1 - 1e-9)]
+        axes[3, j].set_title("e after each case's tf, magnified" + (f" (tf = {at_end[0]:.3g} s: end of run)"
+                             if at_end and case_tf is not None else ""), fontsize=9)
         if count is not None:
             for sgn in (1, -1):
                 axes[3, j].axhline(sgn * 1e3 * count, color="0.4", lw=0.8, ls="--",
@@ -177,8 +194,7 @@ def plot_results(results: Sequence, labels: Sequence[str], t_torque: float = 0.2
             axes[i, j].grid(True, alpha=0.3)
             axes[i, j].axhline(0.0, color="k", lw=0.6)
             if i != 1:  # the magnified panels only within their window
-                _mark_times(axes[i, j], tf if i != 3 else [x for x in tf if x >= z0],
-                            label=(i == 0 and j == 0) or (i == 3 and j == 0))
+                _mark_times(axes[i, j], tf, label=(i == 0 and j == 0) or (i == 3 and j == 0))
     if results:
         axes[0, 0].legend(fontsize=8)
         if count is not None or tf:
@@ -191,7 +207,8 @@ def plot_results(results: Sequence, labels: Sequence[str], t_torque: float = 0.2
 
 
 def plot_circle(results: Sequence, labels: Sequence[str], reference, l1: float, l2: float,
-                t_torque: float = 0.2, t_error: float = 1.5, title: str | None = None):
+                t_torque: float = 0.2, t_error: float = 1.5, title: str | None = None,
+                transient: float | None = None, threshold: float | None = None):
     """Circular-path runs: tip paths with the desired circle, contour error, joint errors, torques.
 
     Parameters
@@ -205,6 +222,10 @@ def plot_circle(results: Sequence, labels: Sequence[str], reference, l1: float, 
     t_torque, t_error : float
         Time windows [s] of the torque and joint-error panels.
     title : str, optional
+    transient : float, optional
+        End of the transient [s] (``metrics.contour_after``): a dotted line in the contour panel.
+    threshold : float, optional
+        The claim's bound on the contour error after the transient [m]: a dashed line.
 
     Returns
     -------
@@ -233,6 +254,10 @@ def plot_circle(results: Sequence, labels: Sequence[str], reference, l1: float, 
     ax.set_title("tip path (o: start)", fontsize=9)
     axes[0, 1].set_xlabel("t [s]")
     axes[0, 1].set_ylabel("contour error [m]")
+    if transient is not None:
+        axes[0, 1].axvline(transient, color="0.3", lw=0.9, ls=":", label=f"end of transient ({transient:g} s)")
+    if threshold is not None:
+        axes[0, 1].axhline(threshold, color="r", lw=0.9, ls="--", label=f"claim: < {threshold * 1e3:g} mm after it")
     for res, lab in zip(results, labels):
         _joint_panels(axes[1], res.t, res.e, lab, t_error)
         _joint_panels(axes[2], res.t, res.u, lab, t_torque)

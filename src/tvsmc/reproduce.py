@@ -63,6 +63,14 @@ _IDEAL_SAMPLES = 20001
 
 
 # --------------------------------------------------------------------------- running
+def _check_scenario(owner: str, name: str, scenario) -> None:
+    if not isinstance(scenario, Scenario):
+        hint = (f"; for the built-in, tvsmc.scenarios.load({scenario!r})" if isinstance(scenario, str) else
+                "; load one with tvsmc.experiment_config.load_scenario(path) or tvsmc.scenarios.load(name)")
+        raise TypeError(f"{owner}: {name} = {scenario!r} is invalid: must be a tvsmc.experiment_config.Scenario{hint}")
+
+
+
 def _num(x) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
@@ -166,7 +174,16 @@ def run_scenario(scenario: Scenario, T: float | None = None, workers: int | None
         Threads for :func:`tvsmc.simulate_batch` (default: all cores).
     progress : callable, optional
         Called with 1 after each case.
+
+    Raises
+    ------
+    TypeError
+        If ``scenario`` is not a :class:`~tvsmc.experiment_config.Scenario` (a built-in's name
+        is loaded with :func:`tvsmc.scenarios.load`).
     """
+    _check_scenario("run_scenario", "scenario", scenario)
+    if T is not None and (isinstance(T, bool) or not isinstance(T, (int, float)) or not T > 0 or not math.isfinite(T)):
+        raise ValueError(f"run_scenario: T = {T!r} is invalid: must be a finite number > 0 [s] (or None)")
     if scenario.kind == "ideal":
         cases = []
         for c in scenario.cases:
@@ -206,12 +223,16 @@ def _figure(outcome: ScenarioOutcome):
     ref = scn.cases[0].experiment.reference
     if isinstance(ref, CircleReference):
         plant = scn.cases[0].experiment.plant
+        bound = [cl.params["max"] for cl in scn.claims if cl.type == "contour_error"]
         fig, _ = plotting.plot_circle(res, labels, ref, plant.l1, plant.l2, t_torque=pl["t_torque"],
-                                      t_error=pl["t_error"], title=figure_title(scn))
+                                      t_error=pl["t_error"], title=figure_title(scn),
+                                      transient=scn.cases[0].settings["metrics"]["contour_after"],
+                                      threshold=min(bound) if bound else None)
     else:
         tfs = sorted({float(v) for sc in scn.cases if sc.tf is not None for v in np.atleast_1d(sc.tf)})
+        own = [None if sc.tf is None else float(np.max(sc.tf)) for _, sc in ok]
         fig, _ = plotting.plot_results(res, labels, t_torque=pl["t_torque"], t_error=pl["t_error"],
-                                       title=figure_title(scn), tf=tfs, nominal=_nominal(scn))
+                                       title=figure_title(scn), tf=tfs, nominal=_nominal(scn), case_tf=own)
     return fig
 
 
@@ -297,6 +318,11 @@ def reproduce(scenarios: Sequence[Scenario], out_dir: str | Path | None, figures
     """
     import time
 
+    if isinstance(scenarios, (str, Scenario)) or not isinstance(scenarios, (list, tuple)):
+        raise TypeError(f"reproduce: scenarios = {scenarios!r} is invalid: must be a list of "
+                        "tvsmc.experiment_config.Scenario")
+    for i, s in enumerate(scenarios):
+        _check_scenario("reproduce", f"scenarios[{i}]", s)
     names = [s.name for s in scenarios]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import Parser, UsageError
+from .common import Parser, UsageError, unknown_options
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -35,6 +35,7 @@ def build_parser() -> Parser:
                            help=f"{', '.join(COMMANDS)} (tvsmc COMMAND --help)")
     for name in COMMANDS:
         modules[name].add_commands(sub)
+    p.subcommands = dict(sub.choices)  # name -> its parser (main checks unknown options first)
     return p
 
 
@@ -44,10 +45,13 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     commands = set(COMMANDS)
     try:
-        if argv and argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version") \
-                and not commands & set(argv):
+        if argv and argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version"):
             raise UsageError(f"unrecognized arguments: {' '.join(argv)}; give a command first: "
                              f"{', '.join(sorted(commands))} (see: tvsmc --help)")
+        if argv and argv[0] in parser.subcommands:  # an unknown option is named before a missing one
+            bad = unknown_options(parser.subcommands[argv[0]], argv[1:])
+            if bad:
+                raise UsageError(f"{argv[0]}: unrecognized arguments: {' '.join(bad)} (see: tvsmc {argv[0]} --help)")
         args, extra = parser.parse_known_args(argv)
         if extra:  # name the sub-command whose options were wrong, not the top level
             raise UsageError(f"{args.command}: unrecognized arguments: {' '.join(extra)} "

@@ -19,7 +19,7 @@ def add_commands(sub) -> None:
                        description="Write tvsmc_controller.h/.c (init and step of the designed controller, the "
                                    "design baked in as constants), example_main.c and a Makefile into DIR. "
                                    "Double by default; --float32 for a single-precision FPU (Cortex-M4F).")
-    g.add_argument("config", metavar="CONFIG.toml", help="scenario file (as for tvsmc simulate)")
+    g.add_argument("config", metavar="CONFIG.toml", help="scenario file (as for tvsmc simulate), or a built-in name")
     g.add_argument("--case", metavar="LABEL", help="the case whose controller to write (required when the file "
                                                      "has more than one case)")
     g.add_argument("--out", metavar="DIR", required=True, help="output folder (created if missing)")
@@ -30,9 +30,11 @@ def add_commands(sub) -> None:
 
 def cmd_codegen(args: argparse.Namespace) -> int:
     from ..codegen import generate, write_code
-    from ..experiment_config import load_scenario
+    from .common import check_out
+    from .simulate import load_for_simulate
 
-    scn = load_scenario(args.config)
+    check_out("codegen", args.out)
+    scn = load_for_simulate("codegen", args.config)
     if scn.kind != "closed_loop":
         raise ValueError(f"codegen: {args.config}: kind = {scn.kind!r} has no controller to generate; codegen needs a "
                          "closed-loop scenario (kind = 'closed_loop')")

@@ -7,11 +7,13 @@ prints it as one line ``tvsmc: error: ...`` without a traceback and exits with s
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
+from pathlib import Path
 
 __all__ = ["NEGATIVE_NUMBER", "UsageError", "Parser", "use_file_backend", "say_written", "DEFAULT_OUT", "load_document",
-           "run_bar", "need_sweep_extra"]
+           "progress_bar", "need_sweep_extra", "check_out", "check_workers", "config_source", "unknown_options"]
 
 #: What argparse takes for a negative number (its own pattern misses -1e6, -inf and -nan, so
 #: ``--e0 -1e6`` failed with "expected one argument").
@@ -54,18 +56,90 @@ def say_written(path, created, stream=None) -> None:
     print(f"wrote {path}{extra}", file=stream or sys.stdout)
 
 
-def load_document(config: str) -> tuple[dict, str]:
+def check_out(command: str, out: str, option: str = "--out", folder: bool = True) -> str:
+    """``out`` checked before any work: not empty, no file in the way, names not too long, writable.
+
+    ``folder``: ``out`` is a folder to create or fill (else a file to write). Raises ValueError
+    naming ``option``, the path and the reason (never a raw ``[Errno ...]``).
+    """
+    what = "folder" if folder else "file"
+    if not isinstance(out, str) or not out.strip():
+        raise ValueError(f"{command}: {option} '' is empty: give a {what}, e.g. {option} "
+                         f"{DEFAULT_OUT if folder else 'out.png'}")
+    p = Path(out)
+    for part in p.parts:  # first: exists() itself fails on a name the file system cannot hold
+        if len(os.fsencode(part)) > 255:
+            raise ValueError(f"{command}: {option} {out[:40]}...: the name {part[:20]}... is too long for a file "
+                             f"system ({len(os.fsencode(part))} bytes; at most 255)")
+    if folder and p.exists() and not p.is_dir():
+        raise ValueError(f"{command}: {option} {out} is a file, not a folder: give a folder")
+    if not folder and p.is_dir():
+        raise ValueError(f"{command}: {option} {out} is a folder: give a file name")
+    top = p
+    while not top.exists() and top != top.parent:
+        top = top.parent
+    if top.exists() and not top.is_dir():
+        raise ValueError(f"{command}: {option} {out} cannot be made: {top} is a file, not a folder")
+    if top.exists() and not os.access(top, os.W_OK | os.X_OK):
+        raise ValueError(f"{command}: {option} {out} cannot be written: {top} is read-only or not writable by you")
+    return out
+
+
+def check_workers(command: str, n, option: str = "--workers") -> None:
+    """One rule for every command: a worker count is an integer >= 1 (or absent: all cores)."""
+    if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
+        raise ValueError(f"{command}: {option} = {n} is invalid: must be an integer >= 1 (or leave it out: all cores)")
+
+
+def config_source(command: str, config: str) -> tuple[str, str | None]:
+    """What ``CONFIG`` names: a file (``(path, None)``) or else a built-in (``(name, "builtin")``).
+
+    A file of that name wins; a name that is neither is one line naming both possibilities.
+    """
+    from .. import scenarios
+
+    if not isinstance(config, str) or not config.strip():
+        raise ValueError(f"{command}: CONFIG '' is empty: give a scenario file or a built-in name")
+    if Path(config).exists():
+        if Path(config).is_dir():
+            raise ValueError(f"{command}: {config} is a folder: give a scenario file (.toml) or a built-in name")
+        return config, None
+    if scenarios.kind(config) is not None:
+        return config, "builtin"
+    raise ValueError(f"{command}: {config}: cannot read the file: no such file, and no built-in has that name "
+                     f"(built-ins: {', '.join(scenarios.every_name())})")
+
+
+def unknown_options(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
+    """The ``--options`` of ``argv`` that the sub-command's parser does not know (or abbreviate).
+
+    Checked before argparse's own checks, so ``design --bogus`` says "unrecognized arguments:
+    --bogus" rather than that ``--c`` is required.
+    """
+    known = [o for a in parser._actions for o in a.option_strings]  # argparse has no public accessor
+    bad = []
+    for tok in argv:
+        if tok == "--":
+            break
+        if not tok.startswith("--") or NEGATIVE_NUMBER.match(tok):
+            continue
+        name = tok.split("=", 1)[0]
+        if not any(o.startswith(name) for o in known):
+            bad.append(tok)
+    return bad
+
+
+def load_document(command: str, config: str) -> tuple[dict, str]:
     """The TOML document of CONFIG (a file, or a built-in scenario's name) and its source name."""
     import tomllib
-    from pathlib import Path
 
-    path = Path(config)
-    if not path.exists() and "/" not in config and not config.endswith(".toml"):
-        from .. import scenarios
+    from .. import scenarios
 
+    where, builtin = config_source(command, config)
+    if builtin:
         return tomllib.loads(scenarios.text(config)), f"{config}.toml"
     try:
-        text = path.read_text(encoding="utf-8")
+        text = Path(where).read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise ValueError(f"{config}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
     except OSError as exc:
@@ -76,13 +150,16 @@ def load_document(config: str) -> tuple[dict, str]:
         raise ValueError(f"{config}: invalid TOML: {exc}") from None
 
 
-def run_bar(args, desc: str):
-    """A tqdm progress bar of runs on a terminal (runs done, runs/s, ETA), else None."""
-    if args.json or not sys.stderr.isatty():
+def progress_bar(args, desc: str, unit: str, total: int | None = 0):
+    """The one progress bar of every command: tqdm on stderr when it is a terminal, else None.
+
+    Never under ``--json``, in a pipe or in a log file (no ``\\r`` frames there).
+    """
+    if getattr(args, "json", False) or not sys.stderr.isatty():
         return None
     from tqdm import tqdm
 
-    return tqdm(total=0, desc=desc, unit="run", file=sys.stderr, leave=False, smoothing=0.1)
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, delay=1.0, leave=False, smoothing=0.1)
 
 
 def need_sweep_extra() -> None:

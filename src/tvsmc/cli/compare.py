@@ -1,11 +1,13 @@
 """Sub-command ``tvsmc compare CONFIG.toml``: control laws tuned to one settling time, then compared.
 
 * ``tvsmc compare CONFIG.toml [--out DIR] [--json] [--no-figures]``: a comparison file (a
-  scenario with a ``[compare]`` table, :mod:`tvsmc.compare`); start from
-  ``tvsmc scenarios --write compare my.toml``;
-* ``tvsmc reproduce compare``: the built-in comparison (:func:`reproduce_builtin`, used by :mod:`tvsmc.cli.reproduce`).
+  scenario with a ``[compare]`` table, :mod:`tvsmc.compare`), or a built-in comparison's name;
+  start from ``tvsmc scenarios --write compare my.toml``;
+* ``tvsmc reproduce compare``: the built-in comparison (:func:`reproduce_builtin`, used by
+  :mod:`tvsmc.cli.reproduce`).
 
-Writes ``DIR/<name>/{metrics.csv, metrics.json, report.md, <name>.png, <name>.pdf}`` and prints
+Writes ``DIR/<name>/{metrics.csv, metrics.json, report.md, report.html, <name>.png, <name>.pdf}``
+(``DIR`` = ``results`` unless ``--out``; nothing under ``--json`` without ``--out``) and prints
 the table and the claims (or one JSON object with ``--json``). Exit status 0 when every claim
 passes, 1 when one fails, 2 on bad input.
 """
@@ -14,8 +16,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
+
+from .common import DEFAULT_OUT, config_source, progress_bar, use_file_backend
 
 
 def add_commands(sub) -> None:
@@ -23,9 +26,11 @@ def add_commands(sub) -> None:
     c = sub.add_parser("compare", help="tune control laws to one settling time, then compare them",
                        description="Tune each law's main gain so that its 5 % settling time equals the target "
                                    "(within compare.tolerance), run all on the same experiment, and write the "
-                                   "table (CSV, JSON, Markdown), the figure and the computed claims.")
-    c.add_argument("config", metavar="CONFIG.toml", help="comparison file (a scenario with a [compare] table)")
-    c.add_argument("--out", metavar="DIR", default="results", help="output folder (default: results)")
+                                   "table (CSV, JSON, Markdown, HTML), the figure and the computed claims.")
+    c.add_argument("config", metavar="CONFIG.toml", help="comparison file (a scenario with a [compare] table), "
+                                                         "or a built-in comparison's name")
+    c.add_argument("--out", metavar="DIR", default=None,
+                   help=f"output folder (default: {DEFAULT_OUT}; with --json: none, nothing is written)")
     c.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     c.add_argument("--no-figures", action="store_true", help="skip the figure")
     c.set_defaults(func=cmd_compare)
@@ -34,19 +39,22 @@ def add_commands(sub) -> None:
 def run_compare(scn, cfg, args) -> int:
     """Tune, run and write one comparison with the options of ``compare``; the exit status."""
     from ..compare import run_comparison, summary, table_rows, write_comparison
+    from .simulate import out_dir
 
+    out = out_dir(args)  # checked before any law is tuned
     t0 = time.perf_counter()
-    bar = None
-    if not args.json:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(scn.cases), desc="tvsmc compare", unit="law", file=sys.stderr, delay=1.0, leave=False)
+    bar = progress_bar(args, "tvsmc compare", "law", len(scn.cases))
     try:
         comp = run_comparison(scn, cfg, progress=None if bar is None else bar.update)
     finally:
         if bar is not None:
             bar.close()
-    paths = write_comparison(comp, args.out, figures=not args.no_figures)
+    paths = None
+    if out is not None:
+        figures = not args.no_figures
+        if figures:
+            use_file_backend()
+        paths = write_comparison(comp, out, figures=figures)
     if args.json:
         print(json.dumps(summary(comp)))
     else:
@@ -58,24 +66,38 @@ def run_compare(scn, cfg, args) -> int:
             print("  " + "  ".join(v.ljust(w) for v, w in zip(r, widths)))
         for cl in comp.claims:
             print(f"  {'PASS' if cl['passed'] else 'FAIL'}  {cl['claim']}")
-        print(f"report: {paths['md']} ({time.perf_counter() - t0:.1f} s)")
+        where = "no files written" if paths is None else f"report: {paths.get('html', paths['md'])}"
+        print(f"{where} ({time.perf_counter() - t0:.1f} s)")
     return 0 if all(cl["passed"] for cl in comp.claims) else 1
 
 
-def cmd_compare(args: argparse.Namespace) -> int:
+def load_builtin_or_file(command: str, config: str):
+    """(scenario, [compare] table) of a comparison file or a built-in comparison's name."""
+    from .. import scenarios
     from ..compare import load_comparison
 
-    scn, cfg = load_comparison(args.config)
+    where, builtin = config_source(command, config)
+    if builtin:
+        if scenarios.kind(config) != "comparison":
+            raise ValueError(f"{command}: {config!r} is a built-in {scenarios.kind(config)}, not a comparison: run it "
+                             f"with tvsmc {scenarios.command(config)} {config}; built-in comparisons: "
+                             f"{', '.join(scenarios.COMPARISONS)}")
+        why = scenarios.missing(config)  # e.g. compare_ur5 without the urdf extra
+        if why is not None:
+            raise ValueError(f"{command}: scenario {config!r} {why}")
+        return load_comparison(scenarios.text(config), source=f"{config}.toml")
+    return load_comparison(where)
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .simulate import out_dir
+
+    out_dir(args)
+    scn, cfg = load_builtin_or_file("compare", args.config)
     return run_compare(scn, cfg, args)
 
 
 def reproduce_builtin(name: str, args: argparse.Namespace) -> int:
     """Run the built-in comparison ``name`` (``tvsmc reproduce compare``) with reproduce's options."""
-    from .. import scenarios
-    from ..compare import load_comparison
-
-    why = scenarios.missing(name)  # e.g. compare_ur5 without the urdf extra (as reproduce does for ur5)
-    if why is not None:
-        raise ValueError(f"reproduce: scenario {name!r} {why}")
-    scn, cfg = load_comparison(scenarios.text(name), source=f"{name}.toml")
+    scn, cfg = load_builtin_or_file("reproduce", name)
     return run_compare(scn, cfg, args)

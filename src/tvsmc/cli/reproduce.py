@@ -41,8 +41,13 @@ def names(requested: list[str]) -> list[str]:
     if "all" in requested:
         raise ValueError("reproduce: give 'all' alone or a list of scenario names")
     for n in requested:
+        kind = scenarios.kind(n)
+        if kind in ("sweep", "tune"):
+            raise ValueError(f"reproduce: {n!r} is a {'sweep' if kind == 'sweep' else 'tuning study'}, not a scenario: "
+                             f"run it with tvsmc {kind} {n} --out DIR")
         if n not in known:
-            raise ValueError(f"reproduce: scenario {n!r} is not a built-in; available: {', '.join(known)} (or 'all')")
+            raise ValueError(f"reproduce: scenario {n!r} is not a built-in; available: "
+                             f"{', '.join(known + list(scenarios.COMPARISONS))} (or 'all')")
         why = scenarios.missing(n)
         if why is not None:
             raise ValueError(f"reproduce: scenario {n!r} {why}")
@@ -51,10 +56,13 @@ def names(requested: list[str]) -> list[str]:
 
 def cmd_reproduce(args) -> int:
     from .. import scenarios
+    from .simulate import out_dir
 
-    comparisons = [n for n in args.names if n in scenarios.COMPARISONS]  # issue 7: tvsmc reproduce compare
+    out_dir(args)  # --out checked before anything runs
+    comparisons = list(dict.fromkeys(n for n in args.names if n in scenarios.COMPARISONS))  # tvsmc reproduce compare
     rest = [n for n in args.names if n not in scenarios.COMPARISONS]
-    if comparisons:
-        codes = [reproduce_builtin(n, args) for n in dict.fromkeys(comparisons)]
-        return max([*codes, run_scenarios([scenarios.load(n) for n in names(rest)], args) if rest else 0])
-    return run_scenarios([scenarios.load(n) for n in names(args.names)], args)
+    todo = names(rest) if rest or not comparisons else []  # every name checked before anything runs
+    codes = [reproduce_builtin(n, args) for n in comparisons]
+    if todo or not comparisons:
+        codes.append(run_scenarios([scenarios.load(n) for n in todo], args))
+    return max(codes)

@@ -27,6 +27,8 @@ def cmd_scenarios(args) -> int:
     from .. import scenarios
     from .._io import atomic_write_text
 
+    if args.force and not args.write:
+        raise ValueError("scenarios: --force is only for --write NAME FILE (it overwrites FILE)")
     if args.show:
         sys.stdout.write(scenarios.text(args.show))
         return 0
@@ -43,29 +45,40 @@ def cmd_scenarios(args) -> int:
         if path.exists() and not args.force:
             raise ValueError(f"scenarios: {dest} exists; pass --force to overwrite it")
         mine = own_name(path)
+        plain = path.stem.lower().replace(" ", "_")
+        if mine != plain:
+            print(f"tvsmc: warning: the file name {path.name!r} is not a valid scenario name ([a-z0-9_-]); "
+                  f"the scenario is named {mine!r}", file=sys.stderr)
         text = rename_scenario(text, mine)
         created = missing_folders(path)
         atomic_write_text(path, text)
         say_written(dest, created)
         import tomllib
 
-        run = next((c for c in ("sweep", "tune") if c in tomllib.loads(text)), "simulate")  # a study, or not
+        run = next((c for c in ("sweep", "tune", "compare") if c in tomllib.loads(text)), "simulate")  # its command
         print(f'its name is "{mine}" (results go to <out>/{mine}/); edit it, then run: tvsmc {run} {dest}')
         return 0
-    for name in scenarios.names():
-        why = scenarios.missing(name)
-        print(f"{name:<8} {scenarios.title(name)}" + ("" if why is None else f" ({why})"))
-    for name in scenarios.studies():  # sweeps and tuning studies: tvsmc sweep / tvsmc tune NAME
-        print(f"{name:<8} {scenarios.title(name)}")
+    every = scenarios.every_name()
+    w = max(len(n) for n in every)
+    for head, group in (("scenarios (tvsmc reproduce NAME)", scenarios.names()),
+                        ("comparisons (tvsmc compare NAME)", list(scenarios.COMPARISONS)),
+                        ("studies (tvsmc sweep NAME / tvsmc tune NAME --out DIR)", scenarios.studies())):
+        print(head)
+        for name in group:
+            why = scenarios.missing(name)
+            print(f"  {name:<{w}}  {scenarios.title(name)}" + ("" if why is None else f" ({why})"))
     return 0
 
 
 def own_name(path) -> str:
-    """A scenario name from a file name: ``My Run.toml`` -> ``my_run`` (lower case, ``[a-z0-9_-]``)."""
+    """A scenario name from a file name: ``My Run.toml`` -> ``my_run``, ``Müller.toml`` -> ``muller``
+    (lower case, ``[a-z0-9_-]``; ``mine`` when nothing is left)."""
     import re
+    import unicodedata
     from pathlib import Path
 
-    stem = re.sub(r"[^a-z0-9_-]+", "_", Path(path).stem.lower()).strip("_-")
+    ascii_stem = unicodedata.normalize("NFKD", Path(path).stem).encode("ascii", "ignore").decode("ascii")
+    stem = re.sub(r"[^a-z0-9_-]+", "_", ascii_stem.lower()).strip("_-")
     return stem or "mine"
 
 

@@ -20,7 +20,7 @@ import json
 import sys
 import time
 
-from .common import DEFAULT_OUT, use_file_backend
+from .common import DEFAULT_OUT, check_out, config_source, progress_bar, use_file_backend
 
 
 def add_commands(sub) -> None:
@@ -43,16 +43,11 @@ def add_output_options(p: argparse.ArgumentParser) -> None:
 
 
 def out_dir(args) -> str | None:
-    """The output folder: ``--out``, else ``results`` (none under ``--json``); '' is rejected."""
+    """The output folder: ``--out`` (checked: :func:`tvsmc.cli.common.check_out`), else ``results``;
+    none under ``--json`` without ``--out`` (nothing is written)."""
     if args.out is None:
         return None if args.json else DEFAULT_OUT
-    if not args.out.strip():
-        raise ValueError(f"{args.command}: --out '' is empty: give a folder, e.g. --out {DEFAULT_OUT}")
-    from pathlib import Path
-
-    if Path(args.out).exists() and not Path(args.out).is_dir():
-        raise ValueError(f"{args.command}: --out {args.out} is not a folder")
-    return args.out
+    return check_out(args.command, args.out)
 
 
 def run_scenarios(scns, args) -> int:
@@ -66,11 +61,7 @@ def run_scenarios(scns, args) -> int:
     if figures:
         use_file_backend()
     total = sum(len(s.cases) for s in scns) + (len(scns) if figures else 0)
-    bar = None
-    if not args.json and sys.stderr.isatty():  # no \r frames in logs and pipes
-        from tqdm import tqdm
-
-        bar = tqdm(total=total, desc="tvsmc", unit="step", file=sys.stderr, delay=1.0, leave=False)
+    bar = progress_bar(args, "tvsmc", "step", total)
     created = out is not None and not Path(out).exists()
     t0 = time.perf_counter()
     try:
@@ -99,15 +90,16 @@ def print_outcomes(outcomes, out, elapsed: float, created: bool = False) -> None
             ("final|e| [rad]", "final_error", ".2e", 14))
     for o in outcomes:
         print(f"{o.name}: {o.scenario.title or o.name}")
-        print(f"  {'case':<16} {'joint':>5} " + " ".join(f"{h:>{w}}" for h, _, _, w in cols))
+        lw = max([16, *(len(c.label) for c in o.cases)])  # long labels keep the columns aligned
+        print(f"  {'case':<{lw}} {'joint':>5} " + " ".join(f"{h:>{w}}" for h, _, _, w in cols))
         for c in o.cases:
             if c.status != "ok":
-                print(f"  {c.label:<16} {c.status}")
+                print(f"  {c.label:<{lw}} {c.status}")
             if c.diverging:
-                print(f"  {c.label:<16} DIVERGING: {c.diverging}")
+                print(f"  {c.label:<{lw}} DIVERGING: {c.diverging}")
             for j, m in enumerate(c.joints):
                 cells = " ".join(f"{'-':>{w}}" if m[k] is None else f"{m[k]:>{w}{fmt}}" for _, k, fmt, w in cols)
-                print(f"  {c.label:<16} {j + 1 if o.scenario.kind != 'ideal' else 'e':>5} {cells}")
+                print(f"  {c.label:<{lw}} {j + 1 if o.scenario.kind != 'ideal' else 'e':>5} {cells}")
         for c in o.claims:
             print(f"  {'PASS' if c.passed else 'FAIL'}  {c.claim}")
     n_pass = sum(c.passed for o in outcomes for c in o.claims)
@@ -116,7 +108,31 @@ def print_outcomes(outcomes, out, elapsed: float, created: bool = False) -> None
     print(f"claims: {n_pass} of {n_all} PASS; {where} ({elapsed:.1f} s)")
 
 
-def cmd_simulate(args) -> int:
+def load_for_simulate(command: str, config: str):
+    """The scenario of CONFIG (a file or a built-in's name) for ``simulate``/``codegen``.
+
+    A comparison file (a ``[compare]`` table) is refused: it is run by ``tvsmc compare``, which
+    tunes its laws first (``simulate`` would run them untuned and check none of its claims).
+    """
+    import tomllib
+    from pathlib import Path
+
+    from .. import scenarios
     from ..experiment_config import load_scenario
 
-    return run_scenarios([load_scenario(args.config)], args)
+    where, builtin = config_source(command, config)
+    if builtin:
+        return scenarios.load(config)
+    try:
+        doc = tomllib.loads(Path(where).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        doc = {}  # load_scenario names what is wrong with the file
+    if isinstance(doc.get("compare"), dict) or "compare" in doc:
+        raise ValueError(f"{command}: {config} is a comparison file ([compare] table): run it with "
+                         f"tvsmc compare {config}")
+    return load_scenario(where)
+
+
+def cmd_simulate(args) -> int:
+    out_dir(args)  # --out checked before the file is read
+    return run_scenarios([load_for_simulate("simulate", args.config)], args)

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import json
 
-from .common import load_document, need_sweep_extra, run_bar
+import math
+
+from .common import check_out, check_workers, load_document, need_sweep_extra, progress_bar
 
 
 def add_commands(sub) -> None:
@@ -51,13 +53,19 @@ def cmd_sweep(args) -> int:
     from ..sweep import make_plan, run_sweep
     from ..sweep.run import resolve_out
 
-    doc, source = load_document(args.config)
-    plan = make_plan(doc, source)
+    check_out("sweep", args.out)
+    check_workers("sweep", args.workers)
+    check_workers("sweep", args.dask_workers, "--dask-workers")
+    if not (math.isfinite(args.scheduler_timeout) and args.scheduler_timeout > 0):
+        raise ValueError(f"sweep: --scheduler-timeout = {args.scheduler_timeout:g} is invalid: must be a number of "
+                         "seconds > 0")
     if isinstance(args.chunk, bool) or args.chunk < 1:
         raise ValueError(f"sweep: --chunk = {args.chunk} is invalid: must be an integer >= 1")
+    doc, source = load_document("sweep", args.config)
+    plan = make_plan(doc, source)
     resolve_out(plan, args.out, args.on_change)  # refuse a changed sweep before starting an engine
     engine = make_engine(args)
-    bar = run_bar(args, "sweep")
+    bar = progress_bar(args, "sweep", "run")
 
     def progress(k, total):
         if bar is not None:

@@ -2,14 +2,16 @@
 
 The study of the scenario's ``[tune]`` table, resumable from DIR/study.db; writes the best design
 as a scenario TOML. CONFIG may also be the name of a built-in (``tf_payload_tune``).
-Exit status: 0 when done, 2 on bad input (one line ``tvsmc: error: ...``, nothing written).
+Exit status: 0 when done, 1 when a study finds no feasible design, 2 on bad input (one line ``tvsmc: error: ...``, nothing written).
 """
 
 from __future__ import annotations
 
 import json
 
-from .common import load_document, need_sweep_extra, run_bar
+import sys
+
+from .common import check_out, check_workers, load_document, need_sweep_extra, progress_bar
 
 
 def add_commands(sub) -> None:
@@ -32,8 +34,10 @@ def cmd_tune(args) -> int:
     need_sweep_extra()
     from ..sweep.tune import run_tune
 
-    doc, source = load_document(args.config)
-    bar = run_bar(args, "tune")
+    check_out("tune", args.out)
+    check_workers("tune", args.workers)
+    doc, source = load_document("tune", args.config)
+    bar = progress_bar(args, "tune", "trial")
     try:
         result = run_tune(doc, source, args.out, workers=args.workers, trials=args.trials,
                           compare=args.compare, progress=None if bar is None else bar.update)
@@ -45,4 +49,7 @@ def cmd_tune(args) -> int:
     else:
         for line in result["lines"]:
             print(line)
-    return 0
+    infeasible = [r["label"] for r in result["studies"] if r["best"] is None]
+    for label in infeasible:  # like a failed claim: the question asked has no answer
+        print(f"tvsmc: tune {label}: no feasible design found", file=sys.stderr)
+    return 1 if infeasible else 0

@@ -243,6 +243,10 @@ class Controller(ABC):
         ndarray, shape (state_size,)
         """
         q, qd, q_d, qd_d, qdd_d = self._args(q_meas, qd_meas, reference)
+        for name, a in zip(("q_meas", "qd_meas", "q_d", "qd_d", "qdd_d"), (q, qd, q_d, qd_d, qdd_d)):
+            if a.shape != (self.n,):  # the compiled init would read past (or short of) the law's joints
+                raise ValueError(f"{type(self).__name__}.init: {name} has shape {a.shape}, expected ({self.n},): "
+                                 f"the law has {self.n} joints")
         if not (math.isfinite(float(t0)) and all(np.all(np.isfinite(a)) for a in (q, qd, q_d, qd_d, qdd_d))):
             raise ValueError(f"{type(self).__name__}.init: t0, q_meas, qd_meas and the reference must be finite "
                              f"(got t0 = {t0}, q_meas = {fmt(q)}, qd_meas = {fmt(qd)})")

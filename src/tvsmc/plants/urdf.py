@@ -81,6 +81,8 @@ def from_urdf(path, payload_frame: str | None = None, payload: float = 0.0, payl
     >>> arm.n, arm.joint_types, arm.parameter_names[-10]
     (2, ('continuous', 'continuous'), 'payload.m')
     """
+    if not isinstance(path, (str, Path)) and not hasattr(path, "__fspath__"):
+        raise TypeError(f"from_urdf: path = {path!r} is invalid: must be the path of a URDF file")
     path = Path(path)
     where = f"from_urdf: {path}"
     if not path.is_file():

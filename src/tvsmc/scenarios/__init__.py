@@ -21,7 +21,8 @@ from __future__ import annotations
 
 from importlib import resources
 
-__all__ = ["names", "studies", "title", "text", "load", "missing", "ORDER", "COMPARISONS"]
+__all__ = ["names", "studies", "every_name", "kind", "command", "title", "text", "load", "missing", "ORDER",
+           "COMPARISONS"]
 
 #: Order of the paper's experiments (spec section 7); other built-ins follow alphabetically.
 ORDER = ("fig1", "step", "payload", "tf", "tn", "circle")
@@ -51,6 +52,26 @@ def names() -> list[str]:
 def studies() -> list[str]:
     """Names of the built-in sweeps and tuning studies (``[sweep]`` or ``[tune]`` table), sorted."""
     return sorted(n for n, d in _all().items() if _is_study(d))
+
+
+def every_name() -> list[str]:
+    """Every built-in: the scenarios (:func:`names`), the comparisons, then the studies."""
+    return names() + list(COMPARISONS) + studies()
+
+
+def kind(name: str) -> str | None:
+    """``"scenario"``, ``"comparison"``, ``"sweep"`` or ``"tune"`` for a built-in; None if there is none."""
+    if name in COMPARISONS:
+        return "comparison"
+    doc = _all().get(name)
+    if doc is None:
+        return None
+    return "sweep" if "sweep" in doc else "tune" if "tune" in doc else "scenario"
+
+
+def command(name: str) -> str | None:
+    """The ``tvsmc`` command that runs the built-in ``name`` (``reproduce``, ``compare``, ``sweep``, ``tune``)."""
+    return {"scenario": "reproduce", "comparison": "compare", "sweep": "sweep", "tune": "tune"}.get(kind(name))
 
 
 def missing(name: str) -> str | None:
@@ -94,9 +115,8 @@ def text(name: str) -> str:
     ValueError
         If there is no built-in of that name (the message lists them).
     """
-    known = names() + studies()
-    if name not in known and name not in COMPARISONS:
-        raise ValueError(f"scenario {name!r} is not a built-in; available: {', '.join(known)}")
+    if not isinstance(name, str) or kind(name) is None:
+        raise ValueError(f"scenario {name!r} is not a built-in; available: {', '.join(every_name())}")
     return resources.files(__name__).joinpath(f"{name}.toml").read_text(encoding="utf-8")
 
 
@@ -106,6 +126,11 @@ def load(name: str):
 
     from ..experiment_config import load_scenario
 
-    if name in studies():
-        raise ValueError(f"scenario {name!r} is a study: run it with tvsmc sweep {name} or tvsmc tune {name}")
+    k = kind(name) if isinstance(name, str) else None
+    if k in ("sweep", "tune"):
+        raise ValueError(f"scenario {name!r} is a {'sweep' if k == 'sweep' else 'tuning study'}: run it with "
+                         f"tvsmc {k} {name} --out DIR")
+    if k == "comparison":
+        raise ValueError(f"scenario {name!r} is a comparison of control laws: run it with tvsmc compare {name} "
+                         "(or tvsmc reproduce " + name + ")")
     return dataclasses.replace(load_scenario(text(name), source=f"{name}.toml"), builtin=True)

@@ -138,8 +138,10 @@ class SimulationResult:
         arrays = {f.name: getattr(self, f.name)[::k] for f in fields(self) if f.name not in skip}
         return replace(self, diagnostics={name: a[::k] for name, a in self.diagnostics.items()}, **arrays)
 
-    def metrics(self, T: float = 1.0, fraction: float = 0.05) -> dict[str, np.ndarray]:
-        """Per-joint metrics (:func:`result_metrics`).
+    def metrics(self, T: float | None = None, fraction: float = 0.05) -> dict[str, np.ndarray]:
+        """Per-joint metrics (:func:`result_metrics`) over [0, T] (default: 1 s, or the whole run if shorter).
+
+        A ``T`` longer than the run is an error (the integrals would silently stop at its end).
 
         Raises
         ------
@@ -150,6 +152,13 @@ class SimulationResult:
         if not self.ok:
             raise FailedRunError(f"SimulationResult.metrics: the run did not finish ({self.message}); "
                                  "check result.ok before asking for metrics")
+        end = float(self.t[-1]) if len(self.t) else 0.0
+        if T is None:
+            T = min(1.0, end) if end > 0 else 1.0
+        elif isinstance(T, (int, float)) and not isinstance(T, bool) and T > end + 1.5 * (
+                (end - float(self.t[0])) / (len(self.t) - 1) if len(self.t) > 1 else 0.0) + 1e-9:  # one sample spacing
+            raise ValueError(f"SimulationResult.metrics: T = {T:g} is invalid: must be <= the run's length "
+                             f"{end:.6g} s (IAE and ITAE over [0, T] need samples there)")
         return result_metrics(self.t, self.e, self.u, self.diagnostics.get("sigma"), T, fraction)
 
     def to_pandas(self):

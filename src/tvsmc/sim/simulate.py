@@ -70,6 +70,11 @@ class SimulationConfig:
             raise ValueError(f"{o}: q0 and qd0 must have the same shape (n,), got {q0.shape} and {qd0.shape}")
         object.__setattr__(self, "q0", q0)
         object.__setattr__(self, "qd0", qd0)
+        for name, x in (("q0", q0), ("qd0", qd0)):  # else the run stops at step 0 blaming the state bound
+            require(np.abs(x) < self.state_bound, o, name, x, f"lie within the state bound |x| < state_bound = "
+                    f"{self.state_bound:g}")
+        require(self.record_every <= max(1, int(round(self.T / self.Ts))), o, "record_every", self.record_every,
+                f"be <= the run's {int(round(self.T / self.Ts))} control periods (T / Ts): else only t = 0 is recorded")
         require(self.Ts < self.T, o, "Ts", self.Ts, f"be < T = {self.T}")
         require(self.substeps <= MAX_SUBSTEPS, o, "substeps", self.substeps, f"be <= {MAX_SUBSTEPS}")
         periods = self.T / self.Ts
@@ -144,6 +149,11 @@ class Experiment:
                           ("hardware", self.hardware.n), ("config.q0", self.config.q0.size)):
             if val != n:
                 raise ValueError(f"{o}: {name} has {val} joints but the plant has {n}")
+        periods = int(round(self.config.T / self.config.Ts))
+        delay = getattr(self.hardware, "delay_periods", 0)
+        if isinstance(delay, int) and delay >= periods:
+            raise ValueError(f"{o}: hardware.delay_periods = {delay} is invalid: must be < the run's {periods} control "
+                             f"periods (T / Ts = {self.config.T:g} / {self.config.Ts:g}): no command would reach the plant")
 
 
 def _prepare(ex: Experiment):
@@ -292,6 +302,12 @@ def simulate_batch(experiments: Sequence[Experiment], workers: int | None = None
     """
     if keep not in ("metrics", "trajectories"):
         raise ValueError(f"simulate_batch: keep = {keep!r} is invalid: must be 'metrics' or 'trajectories'")
+    if isinstance(experiments, Experiment) or not isinstance(experiments, Sequence) or isinstance(experiments, str):
+        raise TypeError(f"simulate_batch: experiments = {type(experiments).__name__} is invalid: must be a list of "
+                        "tvsmc.Experiment (for one, simulate(ex) or [ex])")
+    for i, ex in enumerate(experiments):
+        if not isinstance(ex, Experiment):
+            raise TypeError(f"simulate_batch: experiments[{i}] = {ex!r} is invalid: must be a tvsmc.Experiment")
     require_int("simulate_batch", "record_every", record_every)
     require(math.isfinite(T) and T > 0, "simulate_batch", "T", T, "be > 0 [s] (the horizon of IAE and ITAE)")
     workers = (os.cpu_count() or 1) if workers is None else workers

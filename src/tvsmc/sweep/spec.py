@@ -129,6 +129,9 @@ def _param(path: str, raw) -> SweepParam:
             if name in raw:
                 raise ValueError(f"{path}.{name} is not used with dist = {kind!r}; give it for a grid (no dist)")
         values = raw.get("values", [])
+        if "values" in raw and kind != "choice":
+            raise ValueError(f"{path} has both values (a grid) and dist = {kind!r} (sampled): give one of them "
+                             "(values go with a grid, or with dist = 'choice')")
         if kind == "choice" and not isinstance(values, list):
             raise ValueError(f"{path}.values = {values!r} is invalid: must be a list of values")
         prm = {n: (_num(f"{path}.{n}", raw[n]) if n in raw else None) for n in ("lo", "hi", "mean", "std")}

@@ -78,6 +78,8 @@ def _distributions(df, path: Path):
             if v.size:
                 ax.hist(v, bins=min(30, max(5, int(np.sqrt(v.size)))), color="C0", alpha=0.8)
             ax.set_title(c, fontsize=8)
+            ax.set_xlabel(c + _unit(c), fontsize=7)
+            ax.set_ylabel("runs", fontsize=7)
             ax.tick_params(labelsize=7)
     fig.tight_layout()
     return _png(fig, path)
@@ -113,7 +115,7 @@ def _question_fig(df, q, ans, path: Path):
             ax.plot(w.index, np.minimum(w.to_numpy(), 1e9), marker="o", ms=3, label=lab, clip_on=True)
         ax.axhline(c.max, color="k", ls="--", lw=1, label=f"bound {c.max:g}")
         ax.set_xlabel(q.minimise)
-        ax.set_ylabel(f"worst {c.metric}" + (f" (joint {c.joint})" if c.joint else " (max over joints)"))
+        ax.set_ylabel(f"worst {c.metric}{_unit(c.metric)}" + (f" (joint {c.joint})" if c.joint else " (max over joints)"))
         if c.max > 0:  # linear, cut at 3x the bound so that the crossing is readable
             ax.set_ylim(0, 3 * c.max)
         ax.grid(alpha=0.3)
@@ -217,10 +219,21 @@ def write_sweep_report(out) -> dict:
             "answer": answer, "answer_lines": lines, "failure_rate": summ["failure_rate"]}
 
 
+#: Unit of every metric a sweep records (axis labels and table headers).
+UNITS = {"iae": "rad s", "itae": "rad s^2", "settling_time": "s", "peak_torque": "N m", "peak_command": "N m",
+         "limit_ratio": "1", "time_at_limit": "s", "final_error": "rad", "chattering": "N m/s", "sigma0": "rad/s"}
+
+
+def _unit(column: str) -> str:
+    """``[unit]`` of a ``<metric>_<joint>`` column ("" when unknown)."""
+    metric = column.rsplit("_", 1)[0] if column.rsplit("_", 1)[-1].isdigit() else column
+    return f" [{UNITS[metric]}]" if metric in UNITS else ""
+
+
 def _table(head, rows) -> str:
-    return ("<table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in head) + "</tr>"
+    return ("<div class='wide'><table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in head) + "</tr>"
             + "".join("<tr>" + "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in r) + "</tr>" for r in rows)
-            + "</table>")
+            + "</table></div>")
 
 
 def _html(man, summ, rho, lines, figs) -> str:
@@ -239,19 +252,19 @@ def _html(man, summ, rho, lines, figs) -> str:
             b64 = base64.b64encode(Path(figs[name]).read_bytes()).decode("ascii")
             h.append(f"<h2>{title}</h2><img alt='{name}' src='data:image/png;base64,{b64}'>")
     h.append("<h2>Metric quantiles (finished runs)</h2>")
-    h.append(_table(["metric", "min", "p05", "median", "p95", "max"],
-                    [[c] + ([s[k] for k in ("min", "p05", "median", "p95", "max")] if s else ["-"] * 5)
+    h.append(_table(["metric [unit]", "min", "p05", "median", "p95", "max"],
+                    [[c + _unit(c)] + ([s[k] for k in ("min", "p05", "median", "p95", "max")] if s else ["-"] * 5)
                      for c, s in summ["metrics"].items()]))
     for m, rows in summ["worst"].items():
         if rows:
             keys = [k for k in rows[0] if k != "value"]
             h.append(f"<h2>Worst runs by {e(m)} (max over joints)</h2>")
-            h.append(_table(keys + [m], [[r[k] for k in keys] + [r["value"]] for r in rows]))
+            h.append(_table(keys + [m + _unit(m)], [[r[k] for k in keys] + [r["value"]] for r in rows]))
     if rho.shape[0]:
         h.append("<h2>Rank correlations</h2>")
         h.append(_table(["param"] + list(rho.columns), [[p] + list(r) for p, r in rho.iterrows()]))
     style = ("body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;font-size:12px}"
-             "td,th{border:1px solid #ccc;padding:2px 6px}img{max-width:100%}")
+             "td,th{border:1px solid #ccc;padding:2px 6px}img{max-width:100%}.wide{overflow-x:auto;max-width:100%}")
     return (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>tvsmc sweep {e(man['name'])}</title>"
             f"<style>{style}</style></head><body>{''.join(h)}</body></html>\n")
 

@@ -134,8 +134,12 @@ def _dim(path: str, raw) -> Dim:
     return Dim(raw["key"], float(lo), float(hi), bool(log))
 
 
-def parse_tune(table, path: str = "tune") -> TuneSpec:
-    """Validate a ``[tune]`` table (named errors, as :func:`tvsmc.sweep.parse_sweep`)."""
+def parse_tune(table, path: str = "tune", settings: dict | None = None) -> TuneSpec:
+    """Validate a ``[tune]`` table (named errors, as :func:`tvsmc.sweep.parse_sweep`).
+
+    ``settings`` (a parsed case's, :attr:`tvsmc.experiment_config.CaseSpec.settings`): every
+    ``tune.space`` key must name one of its keys (checked before the objectives that refer to them).
+    """
     if not isinstance(table, dict):
         raise ValueError(f"{path} = {table!r} is invalid: must be a table ([tune])")
     _known(path, table, ("trials", "seed", "sampler", "case", "objectives", "constraints", "space", "robust", "variants"))
@@ -150,6 +154,14 @@ def parse_tune(table, path: str = "tune") -> TuneSpec:
     keys = {d.key for d in space}
     if len(keys) != len(space):
         raise ValueError(f"{path}.space: each key may appear once")
+    if settings is not None:
+        for i, d in enumerate(space):
+            sec, name, _ = split_key(f"{path}.space[{i}].key", d.key)
+            if not isinstance(settings.get(sec), dict) or name not in settings[sec]:
+                known = sorted(settings[sec]) if isinstance(settings.get(sec), dict) else sorted(settings)
+                raise ValueError(f"{path}.space[{i}].key = {d.key!r} is not a key of the scenario; "
+                                 f"{'keys of [' + sec + ']' if isinstance(settings.get(sec), dict) else 'sections'}: "
+                                 f"{', '.join(known)}")
     raw_obj = table.get("objectives")
     if not isinstance(raw_obj, list) or not raw_obj:
         raise ValueError(f"{path}.objectives = {raw_obj!r} is invalid: must be a non-empty array of tables")
@@ -229,8 +241,12 @@ def run_tune(doc: dict, source: str, out, workers: int | None = None, trials: in
         raise ValueError("tune: needs optuna: pip install 'tvsmc[sweep]'") from None
     if "tune" not in doc:
         raise ValueError(f"{source}: no [tune] table: add one (see docs/sweep.md)")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"tune: workers = {workers!r} is invalid: must be an integer >= 1 (or None: all cores)")
+    base = base_document(doc)
+    scn = parse_scenario(base, source)
     try:
-        spec = parse_tune(doc["tune"])
+        spec = parse_tune(doc["tune"], settings=scn.cases[0].settings)
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
     if trials is not None:
@@ -238,8 +254,6 @@ def run_tune(doc: dict, source: str, out, workers: int | None = None, trials: in
             raise ValueError(f"tune: --trials = {trials!r} is invalid: must be an integer >= 1")
         spec = TuneSpec(trials, *[getattr(spec, f) for f in TuneSpec.__slots__[1:]])
     workers = workers or os.cpu_count() or 1
-    base = base_document(doc)
-    scn = parse_scenario(base, source)
     case = spec.case or scn.cases[0].label
     if case not in [c.label for c in scn.cases]:
         raise ValueError(f"{source}: tune.case = {case!r} is invalid: must name a case: {', '.join(c.label for c in scn.cases)}")
@@ -252,16 +266,29 @@ def run_tune(doc: dict, source: str, out, workers: int | None = None, trials: in
             _check(base, source, case, {d.key: v}, cs.settings, n, f"tune.space {d.key}")
     for label, st in spec.variants:
         _check(base, source, case, st, cs.settings, n, f"tune.variants {label!r}")
+    sweep_answer = _sweep_answer(compare) if compare is not None else None  # a bad --compare stops before the study
     defn = definition_hash(doc)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"tune: --out {out} cannot be made: {exc.strerror or exc}") from None
     storage = f"sqlite:///{(out / 'study.db').resolve()}"
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     results = []
-    for label, fixed in spec.variants:
-        results.append(_study(optuna, spec, base, source, case, n, cs.settings, points, label, fixed, storage, defn,
-                              out, workers, progress))
-    sweep_answer = _sweep_answer(compare) if compare else None
+    import logging
+
+    quiet = _NoInterruptTraceback()  # on the handlers: the record is logged by a child logger of "optuna"
+    handlers = logging.getLogger("optuna").handlers + logging.getLogger().handlers
+    for h in handlers:
+        h.addFilter(quiet)
+    try:
+        for label, fixed in spec.variants:
+            results.append(_study(optuna, spec, base, source, case, n, cs.settings, points, label, fixed, storage,
+                                  defn, out, workers, progress))
+    finally:
+        for h in handlers:
+            h.removeFilter(quiet)
     lines = _lines(results, spec, sweep_answer)
     report = _write_tune_report(out, results, spec, lines, sweep_answer)
     return {"out": str(out), "definition": defn, "studies": results, "compare": sweep_answer, "lines": lines,
@@ -338,7 +365,8 @@ def _study(optuna, spec, base, source, case, n, settings, points, label, fixed, 
              "front": [{"number": t.number, "values": t.values, "design": t.user_attrs["design"]} for t in front]}
     safe = re.sub(r"[^a-z0-9]+", "_", label.lower()).strip("_") or "study"
     _write_trials(out / f"trials-{safe}.csv", complete, spec)
-    entry["pareto_png"] = str(_pareto(out / f"pareto-{safe}.png", complete, front, label))
+    entry["pareto_png"] = str(_pareto(out / f"pareto-{safe}.png", complete, front, label,
+                                      [o.name for o in spec.objectives]))
     if best is not None:
         entry["best"] = {"number": best.number, "values": best.values, "design": best.user_attrs["design"],
                          "worst_iae": best.user_attrs["worst_iae"], "worst_limit_ratio": best.user_attrs["worst_limit_ratio"],
@@ -422,13 +450,32 @@ def _write_trials(path: Path, trials, spec) -> None:
     atomic_write_text(path, buf.getvalue())
 
 
-def _pareto(path: Path, trials, front, label: str) -> Path:
+def _pareto(path: Path, trials, front, label: str, objectives=()) -> Path:
+    """Left: the first objective (what the study minimises, e.g. ``controller.tf``) against the worst
+    limit ratio of every trial, the chosen designs marked; right: worst IAE against the same."""
     from matplotlib.figure import Figure
 
     from ..plotting import save_figure
 
-    fig = Figure(figsize=(5.5, 4))
-    ax = fig.subplots()
+    fig = Figure(figsize=(11, 4.2))
+    ax0, ax = fig.subplots(1, 2)
+    name = objectives[0] if objectives else "objective"
+    for feas, col, lab in ((False, "0.6", "infeasible"), (True, "C0", "feasible")):
+        pts = [(t.user_attrs["worst_limit_ratio"], t.values[0]) for t in trials
+               if bool(t.user_attrs.get("feasible")) == feas and t.values
+               and math.isfinite(t.user_attrs.get("worst_limit_ratio", math.nan))]
+        if pts:
+            x, y = zip(*pts)
+            ax0.scatter(x, y, s=12, c=col, label=lab)
+    if front:
+        ax0.scatter([t.user_attrs["worst_limit_ratio"] for t in front], [t.values[0] for t in front], s=40,
+                    facecolors="none", edgecolors="C3", label="best (objective front)")
+    ax0.axvline(1.0, color="k", ls="--", lw=1, label="limit")
+    ax0.set_xlabel("worst peak |u_cmd| / torque limit")
+    ax0.set_ylabel(f"objective: {name}")
+    ax0.set_title(f"tvsmc tune {label}: what the study minimises", fontsize=9)
+    ax0.grid(alpha=0.3)
+    ax0.legend(fontsize=7)
     for feas, col, lab in ((False, "0.6", "infeasible"), (True, "C0", "feasible")):
         pts = [(t.user_attrs["worst_limit_ratio"], t.user_attrs["worst_iae"]) for t in trials
                if bool(t.user_attrs.get("feasible")) == feas and math.isfinite(t.user_attrs.get("worst_iae", math.nan))]
@@ -447,16 +494,35 @@ def _pareto(path: Path, trials, front, label: str) -> Path:
     ax.axvline(1.0, color="k", ls="--", lw=1)
     ax.set_xlabel("worst peak |u_cmd| / torque limit (over joints and robust runs)")
     ax.set_ylabel("worst IAE [rad s]")
-    ax.set_title(f"tvsmc tune: {label}", fontsize=9)
+    ax.set_title(f"tvsmc tune {label}: IAE against the torque demand", fontsize=9)
+    ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, path)
     return path
 
 
+class _NoInterruptTraceback:
+    """A logging filter: Optuna's "Trial N failed ... KeyboardInterrupt" record (with its
+    traceback) and its "failed with value None" echo are dropped; Ctrl-C then ends the command
+    with one line, ``tvsmc: interrupted``."""
+
+    def filter(self, record) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        msg = record.getMessage()
+        # the exception that failed a trial ends the command itself (one line); its echo goes
+        return not isinstance(exc, KeyboardInterrupt) and "KeyboardInterrupt" not in msg \
+            and "failed with value None" not in msg
+
+
 def _sweep_answer(sweep_dir) -> dict:
     from .sweep_report import write_sweep_report
 
+    if not isinstance(sweep_dir, (str, Path)) or not str(sweep_dir).strip():
+        raise ValueError(f"tune: --compare {sweep_dir!r} is invalid: give a sweep's output folder")
+    if not (Path(sweep_dir) / "sweep.json").is_file():
+        raise ValueError(f"tune: --compare {sweep_dir} is not a sweep folder (no sweep.json): give the --out folder "
+                         "of a tvsmc sweep")
     p = Path(sweep_dir) / "report" / "summary.json"
     if not p.exists():
         write_sweep_report(sweep_dir)
@@ -520,10 +586,17 @@ def _write_tune_report(out: Path, results, spec, lines, sweep) -> str:
         b64 = base64.b64encode(Path(r["pareto_png"]).read_bytes()).decode("ascii")
         h.append(f"<img alt='pareto' src='data:image/png;base64,{b64}'>")
         if r["best"]:
-            h.append("<pre>" + html.escape(json.dumps({k: r["best"][k] for k in ("design", "values", "worst_iae",
-                                                                                   "worst_limit_ratio")}, indent=1)) + "</pre>")
+            b = r["best"]
+            rows = [(k, f"{v:.6g}" if isinstance(v, float) else str(v)) for k, v in b["design"].items()]
+            rows += [(f"objective {o}", f"{v:.6g}") for o, v in zip(r["objectives"], b["values"])]
+            rows += [("worst IAE [rad s]", f"{b['worst_iae']:.4g}"),
+                     ("worst peak |u_cmd| / torque limit", f"{b['worst_limit_ratio']:.4g}")]
+            h.append("<h3>Best design</h3><table><tr><th>key</th><th>value</th></tr>"
+                     + "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(v)}</td></tr>" for k, v in rows)
+                     + "</table>")
     page = ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>tvsmc tune</title>"
-            "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}img{max-width:100%}</style></head><body>"
+            "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}img{max-width:100%}"
+            "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px}</style></head><body>"
             + "".join(h) + "</body></html>\n")
     atomic_write_text(out / "report.html", page)
     atomic_write_text(out / "summary.json", json.dumps({"studies": results, "compare": sweep,
