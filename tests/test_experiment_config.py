@@ -212,7 +212,8 @@ def test_scenarios_write_roundtrip_and_simulate(tmp_path, capsys):
 def test_scenarios_list_and_show(capsys):
     assert main(["scenarios"]) == 0
     out = capsys.readouterr().out
-    assert [line.split()[0] for line in out.strip().splitlines()] == scenarios.names() + scenarios.studies()
+    listed = [line.split()[0] for line in out.strip().splitlines() if line.startswith("  ")]
+    assert listed == scenarios.names() + list(scenarios.COMPARISONS) + scenarios.studies()
     assert main(["scenarios", "--show", "circle"]) == 0
     assert capsys.readouterr().out == scenarios.text("circle")
     assert main(["scenarios", "--show", "nope"]) == 2

@@ -104,7 +104,7 @@ def test_every_block_runs(readme_run):
     failed = [(kind, what, rc, err[-500:]) for kind, what, rc, err in log if rc != 0]
     assert not failed
     ran = [what for kind, what, _, _ in log if kind == "bash"]
-    assert "tvsmc reproduce all --out results" in ran and "tvsmc simulate my.toml --out results" in ran
+    assert "tvsmc reproduce all --out results" in ran and "tvsmc simulate my.toml --out my-results" in ran
     assert sum(kind == "skip" for kind, *_ in log) == 2  # exactly the two install one-liners
 
 
@@ -112,9 +112,12 @@ def test_readme_outputs_exist(readme_run):
     work, _ = readme_run
     assert (work / "fig1.png").stat().st_size > 10_000  # tvsmc design ... --plot fig1.png
     assert (work / "my.toml").exists()
-    # simulate my.toml wrote results/my (renamed after its file), not over the reproduction's results/step
-    assert json.loads((work / "results" / "my" / "metrics.json").read_text())["name"] == "my"
-    assert json.loads((work / "results" / "summary.json").read_text())["scenarios"][0]["name"] == "my"
+    # simulate my.toml wrote my-results/my (renamed after its file); the paper's report in results/ is
+    # still the paper's (issue 18: the README's sequence used to replace it)
+    assert json.loads((work / "my-results" / "my" / "metrics.json").read_text())["name"] == "my"
+    assert json.loads((work / "my-results" / "summary.json").read_text())["scenarios"][0]["name"] == "my"
+    assert [s["name"] for s in json.loads((work / "results" / "summary.json").read_text())["scenarios"]][:2] == \
+        ["fig1", "step"]
 
 
 def test_console_script_version():

@@ -233,8 +233,9 @@ def test_unfinished_case_fails_its_claims():
 
 
 def test_diverging_case_is_reported_not_fatal(tmp_path):
-    scn = parse_scenario({"name": "t", "simulation": {"T": 0.2, "state_bound": 1.0}, "metrics": {"T": 0.2},
-                          "cases": [{"label": "a"}]})
+    # the start (|q1(0)| = pi/2) lies within the bound; the step to q1 = -pi/2 + 1, q2 = 1 crosses it
+    scn = parse_scenario({"name": "t", "simulation": {"T": 0.2, "state_bound": 1.6}, "metrics": {"T": 0.2},
+                          "reference": {"delta": [1.0, 3.0]}, "cases": [{"label": "a"}]})
     o = run_scenario(scn)
     assert o.cases[0].status.startswith("state bound exceeded")
     paths = write_scenario(o, tmp_path)

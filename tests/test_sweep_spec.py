@@ -200,7 +200,7 @@ def test_builtin_studies_are_valid_and_kept_out_of_reproduce(tmp_path, capsys):
     assert len(plan.runs) == 7 * 15 * 6 and plan.spec.question.minimise == "controller.tf"
     spec = parse_tune(tomllib.loads(scenarios.text("tf_payload_tune"))["tune"])
     assert [v[0] for v in spec.variants] == ["tn = tf/2", "best tn"]
-    with pytest.raises(ValueError, match=r"^scenario 'tf_payload_sweep' is a study"):
+    with pytest.raises(ValueError, match=r"^scenario 'tf_payload_sweep' is a sweep: run it with tvsmc sweep tf_payload_sweep"):
         scenarios.load("tf_payload_sweep")
     dest = tmp_path / "my.toml"
     assert main(["scenarios", "--write", "tf_payload_tune", str(dest)]) == 0
