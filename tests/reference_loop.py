@@ -223,25 +223,29 @@ def reference_run(plant, controller, reference, hardware, config, external_torqu
     tf, tn = np.asarray(ctl.tf, dtype=float), np.asarray(ctl.tn, dtype=float)
     kind, sign_switch = ctl.forcing, ctl.switching == "sign"
 
-    # hardware
-    exact_angle = hw.counts_per_rev is None
-    delta = 0.0 if exact_angle else 2.0 * math.pi / hw.counts_per_rev
-    clock = 0.0 if hw.tach_clock_hz == 0 else 1.0 / hw.tach_clock_hz
-    limits = hw.torque_limit is not None
-    lim = np.asarray(hw.torque_limit, dtype=float) if limits else None
-    dac = limits and hw.dac_bits is not None
+    # hardware: the settings of the standard components (encoder + rate source, limits + DAC,
+    # delay, friction), read as plain numbers
+    sens, act, dist = hw.sensor, hw.actuator, hw.disturbance
+    exact_angle = sens.counts_per_rev is None
+    delta = 0.0 if exact_angle else 2.0 * math.pi / sens.counts_per_rev
+    clock = 0.0 if sens.tach_clock_hz == 0 else 1.0 / sens.tach_clock_hz
+    limits = act.torque_limit is not None
+    lim = np.broadcast_to(np.asarray(act.torque_limit, dtype=float), (n,)) if limits else None
+    dac = limits and act.dac_bits is not None
     if dac:
-        top = 2.0 ** (hw.dac_bits - 1)
+        top = 2.0 ** (act.dac_bits - 1)
         lsb = lim / top
-    Fc, Fv, vs = np.asarray(hw.coulomb, dtype=float), np.asarray(hw.viscous, dtype=float), hw.friction_velocity
+    Fc = np.broadcast_to(np.asarray(dist.coulomb, dtype=float), (n,))
+    Fv = np.broadcast_to(np.asarray(dist.viscous, dtype=float), (n,))
+    vs = dist.friction_velocity
 
     q0 = np.asarray(cfg.q0, dtype=float).copy()
     q = q0.copy()
     qd = np.asarray(cfg.qd0, dtype=float).copy()
     stats = _stats()
-    tachs = [_Tachometer(q0[i], delta, clock, hw.tach_timeout, stats) for i in range(n)]
+    tachs = [_Tachometer(q0[i], delta, clock, sens.tach_timeout, stats) for i in range(n)]
     qm_prev = q0.copy()
-    delay = getattr(hw, "delay_periods", 0)      # periods between sampling and applying a command
+    delay = hw.delay.periods                      # periods between sampling and applying a command
     sent = []                                    # every command computed so far
 
     def deriv(x, u_total):
@@ -262,9 +266,9 @@ def reference_run(plant, controller, reference, hardware, config, external_torqu
             qm = q.copy()
         else:
             qm = q0 + np.array([tachs[i].count(q[i]) for i in range(n)]) * delta
-        if hw.velocity == "ideal":
+        if sens.velocity == "ideal":
             qdm = qd.copy()
-        elif hw.velocity == "difference":
+        elif sens.velocity == "difference":
             qdm = np.zeros(n) if k == 0 else (qm - qm_prev) / Ts
         else:
             qdm = np.array([tachs[i].reading(t) for i in range(n)])
@@ -321,7 +325,7 @@ def reference_run(plant, controller, reference, hardware, config, external_torqu
             if np.any(np.abs(x_new) > cfg.state_bound):
                 status, failed, stop = "state bound exceeded", k, True
                 break
-            if hw.velocity == "tachometer":
+            if sens.velocity == "tachometer":
                 ta = t + j * h
                 for i in range(n):
                     tachs[i].crossings(q[i], q_new[i], ta, ta + h)

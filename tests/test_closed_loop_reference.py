@@ -56,7 +56,7 @@ def bare(**kw):
     base = dict(counts_per_rev=None, velocity="ideal", dac_bits=None, torque_limit=None, coulomb=np.zeros(2),
                 viscous=np.zeros(2))
     base.update(kw)
-    return Hardware(**base)
+    return Hardware.paper(**base)
 
 
 def compare(controller, hardware, cfg, reference=STEP, external_torque=None, label="reference"):
@@ -86,7 +86,7 @@ def differs(a, b, at_least):
 # ----------------------------------------------------------------------------- baseline
 def test_paper_hardware_at_the_paper_period():
     """The default Hardware (8192 counts, tachometer at 10 MHz, 12-bit DAC, limits, friction)."""
-    compare(tvsmc(), Hardware(), SimulationConfig(T=0.03))
+    compare(tvsmc(), Hardware.paper(), SimulationConfig(T=0.03))
 
 
 def test_exact_hardware_moving_start():
@@ -106,7 +106,7 @@ def test_encoder_quantisation():
 # ----------------------------------------------------------------------------- tachometer
 def test_tachometer_coarse_clock():
     """A 100 kHz timer: every edge time is floored to 10 us, the reading moves by whole ticks."""
-    hw = Hardware(tach_clock_hz=1e5)
+    hw = Hardware.paper(tach_clock_hz=1e5)
     res, ref = compare(tvsmc(), hw, config(qd0=MOVING))
     assert ref.stats["clock_rounded"] > 50
     exact = reference_run(PLANT, tvsmc(), STEP, replace(hw, tach_clock_hz=0.0), config(qd0=MOVING))
@@ -114,34 +114,34 @@ def test_tachometer_coarse_clock():
 
 
 def test_tachometer_exact_clock():
-    compare(tvsmc(), Hardware(tach_clock_hz=0.0), config(qd0=MOVING))
+    compare(tvsmc(), Hardware.paper(tach_clock_hz=0.0), config(qd0=MOVING))
 
 
 def test_tachometer_reversal_and_since_edge_bound():
-    res, ref = compare(tvsmc(), Hardware(), config(qd0=MOVING))
+    res, ref = compare(tvsmc(), Hardware.paper(), config(qd0=MOVING))
     assert ref.stats["reversals"] >= 2 and ref.stats["since_bound"] > 20
     # after a reversal the reading is 0 until the next edge in the new direction
     assert np.any((res.qd_meas == 0.0) & (np.abs(res.qd) > 0.05))
 
 
 def test_tachometer_timeout():
-    res, ref = compare(tvsmc(), Hardware(tach_timeout=3e-4), config(qd0=np.array([-0.3, 0.2])))
+    res, ref = compare(tvsmc(), Hardware.paper(tach_timeout=3e-4), config(qd0=np.array([-0.3, 0.2])))
     assert ref.stats["timeouts"] > 50
 
 
 def test_tachometer_many_edges_per_substep():
     """2^18 counts per revolution: several edges per sub-step, the last two give the interval."""
-    res, ref = compare(tvsmc(), Hardware(counts_per_rev=2 ** 18, tach_clock_hz=1e6), config(qd0=MOVING, substeps=3))
+    res, ref = compare(tvsmc(), Hardware.paper(counts_per_rev=2 ** 18, tach_clock_hz=1e6), config(qd0=MOVING, substeps=3))
     assert ref.stats["multi_edge_substeps"] > 100
 
 
 def test_differenced_velocity():
-    res, ref = compare(tvsmc(), Hardware(velocity="difference", counts_per_rev=4096), config(qd0=MOVING))
+    res, ref = compare(tvsmc(), Hardware.paper(velocity="difference", counts_per_rev=4096), config(qd0=MOVING))
     assert np.all(res.qd_meas[0] == 0.0) and np.any(res.qd_meas[1:] != 0.0)
 
 
 def test_ideal_velocity_with_encoder():
-    res, _ = compare(tvsmc(), Hardware(velocity="ideal"), config(qd0=MOVING))
+    res, _ = compare(tvsmc(), Hardware.paper(velocity="ideal"), config(qd0=MOVING))
     np.testing.assert_array_equal(res.qd_meas, res.qd)
 
 
@@ -149,7 +149,7 @@ def test_ideal_velocity_with_encoder():
 def test_dac_codes_and_saturation():
     """A 4-bit DAC over +-(0.5, 0.05) N m, codes -8..7; conventional SMC (a reaching phase) drives
     joint 1 into +limit (no code: the top code 7 is the last) and joint 2 into -limit (code -8)."""
-    hw = Hardware(dac_bits=4, torque_limit=np.array([0.5, 0.05]))
+    hw = Hardware.paper(dac_bits=4, torque_limit=np.array([0.5, 0.05]))
     res, ref = compare(tvsmc(forcing="none"), hw, config(), reference=StepReference(Q0 + np.array([1.0, -1.0])))
     codes = res.u / (hw.torque_limit / 8)
     np.testing.assert_allclose(codes, np.round(codes), rtol=0, atol=1e-9)
@@ -167,9 +167,9 @@ def test_torque_limits_without_dac():
 @pytest.mark.parametrize("periods", [1, 2, 3])
 def test_computation_delay(periods):
     """The command computed at t_k is applied from t_{k+d}; 0 N m until the first arrives."""
-    res, _ = compare(tvsmc(), Hardware(delay_periods=periods), config(qd0=MOVING))
+    res, _ = compare(tvsmc(), Hardware.paper(delay_periods=periods), config(qd0=MOVING))
     assert np.all(res.u[:periods] == 0.0) and np.all(res.u[periods] != 0.0)
-    assert differs(res, reference_run(PLANT, tvsmc(), STEP, Hardware(), config(qd0=MOVING)), 1e-9)
+    assert differs(res, reference_run(PLANT, tvsmc(), STEP, Hardware.paper(), config(qd0=MOVING)), 1e-9)
 
 
 # ----------------------------------------------------------------------------- disturbances
@@ -191,8 +191,8 @@ def _ext(t):
 
 
 def test_external_torque_held_over_each_period():
-    res, _ = compare(tvsmc(), Hardware(), config(), external_torque=_ext)
-    assert differs(res, reference_run(PLANT, tvsmc(), STEP, Hardware(), config()), 1e-5)
+    res, _ = compare(tvsmc(), Hardware.paper(), config(), external_torque=_ext)
+    assert differs(res, reference_run(PLANT, tvsmc(), STEP, Hardware.paper(), config()), 1e-5)
 
 
 def test_external_torque_with_substeps():
@@ -201,7 +201,7 @@ def test_external_torque_with_substeps():
 
 # ----------------------------------------------------------------------------- integration
 def test_substeps_with_tachometer():
-    compare(tvsmc(), Hardware(), config(qd0=MOVING, substeps=3))
+    compare(tvsmc(), Hardware.paper(), config(qd0=MOVING, substeps=3))
 
 
 def test_substeps_long_period():
@@ -213,17 +213,17 @@ def test_substeps_long_period():
 
 # ----------------------------------------------------------------------------- control law
 def test_sign_switching():
-    compare(tvsmc(switching="sign"), Hardware(), config(qd0=MOVING))
+    compare(tvsmc(switching="sign"), Hardware.paper(), config(qd0=MOVING))
 
 
 def test_phi_zero_on_one_joint():
     """phi = 0 means sgn(sigma) on that joint only; the other keeps its boundary layer."""
-    compare(tvsmc(forcing="exponential", phi=np.array([0.0, 1.0])), Hardware(), config(qd0=MOVING))
+    compare(tvsmc(forcing="exponential", phi=np.array([0.0, 1.0])), Hardware.paper(), config(qd0=MOVING))
 
 
 def test_thin_boundary_layer_and_gamma():
     """A thin layer (phi = 0.01) and a wide bound P: sat(sigma / phi) and Gamma both matter."""
-    compare(tvsmc(phi=0.01, P={"m_p": 0.3, "mr1": 0.05}), Hardware(), config(qd0=MOVING))
+    compare(tvsmc(phi=0.01, P={"m_p": 0.3, "mr1": 0.05}), Hardware.paper(), config(qd0=MOVING))
 
 
 def test_integral_of_s_conventional_smc():
@@ -236,7 +236,7 @@ def test_integral_of_s_conventional_smc():
                                            ("time_varying", 0.03, 0.02)])
 def test_forcing_functions_over_their_pieces(forcing, tf, tn):
     """Short tf and tn put both pieces of (10) and the zero after tf inside the run."""
-    res, _ = compare(tvsmc(forcing=forcing, tf=tf, tn=tn), Hardware(), config(T=0.06, qd0=MOVING))
+    res, _ = compare(tvsmc(forcing=forcing, tf=tf, tn=tn), Hardware.paper(), config(T=0.06, qd0=MOVING))
     if forcing == "time_varying":
         assert np.all(res.f[res.t > tf] == 0.0) and np.any(res.f[res.t <= tf] != 0.0)
 
@@ -245,20 +245,20 @@ def test_moving_reference():
     """A circle from t = 0: qd_d and qdd_d are non-zero, and so is the start's de0."""
     circle = CircleReference(PLANT.l1, PLANT.l2, t_blend=0.0)
     q_start = circle.evaluate(0.0)[0]
-    compare(tvsmc(), Hardware(), config(q0=q_start + np.array([0.05, -0.05]), qd0=np.array([0.5, -0.5])),
+    compare(tvsmc(), Hardware.paper(), config(q0=q_start + np.array([0.05, -0.05]), qd0=np.array([0.5, -0.5])),
             reference=circle)
 
 
 # ----------------------------------------------------------------------------- record and stops
 def test_decimation():
-    res, ref = compare(tvsmc(), Hardware(), config(qd0=MOVING, record_every=7, substeps=2))
+    res, ref = compare(tvsmc(), Hardware.paper(), config(qd0=MOVING, record_every=7, substeps=2))
     assert res.t.size == 72                                  # ceil(501 / 7)
     np.testing.assert_allclose(res.t[1] - res.t[0], 7 * TS, rtol=1e-12)
 
 
 def test_state_bound_on_angle():
     """|q1| passes 1.575 rad first (the arm starts at -pi/2 moving down)."""
-    res, ref = compare(tvsmc(), Hardware(), config(qd0=np.array([-1.0, 0.0]), state_bound=1.575, substeps=2))
+    res, ref = compare(tvsmc(), Hardware.paper(), config(qd0=np.array([-1.0, 0.0]), state_bound=1.575, substeps=2))
     assert ref.status == "state bound exceeded" and 10 < ref.failed_step < 450
 
 

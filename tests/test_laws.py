@@ -26,7 +26,7 @@ from tvsmc import (ComputedTorque, ConventionalSMC, Experiment, FastTerminalSMC,
 from tvsmc.compare import reaching_time
 from tvsmc.control.nonsingular_terminal import ntsmc_reaching_bound, ntsmc_sliding_time
 
-IDEAL = Hardware(counts_per_rev=None, velocity="ideal", dac_bits=None, torque_limit=None, coulomb=0.0, viscous=0.0)
+IDEAL = Hardware.paper(counts_per_rev=None, velocity="ideal", dac_bits=None, torque_limit=None, coulomb=0.0, viscous=0.0)
 ARM = TwoLinkArm(payload=0.2)
 Q0 = np.array([-math.pi / 2, 0.0])
 STEP = StepReference(tuple(Q0 + 1.0))

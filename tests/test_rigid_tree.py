@@ -422,7 +422,7 @@ def test_unforced_motion_conserves_energy(ur5_payload):
 
     tree, _ = ur5_payload
     q0, qd0 = np.array([0.3, -1.0, 1.2, -0.5, 0.8, 0.1]), np.array([0.5, -0.3, 0.2, 1.0, -0.7, 0.4])
-    no_friction = Hardware.ideal(6).compiled()[3]
+    no_friction = Hardware.ideal(6).compiled(6)[3]
     assert isinstance(no_friction, FrictionModel)
     q, qd = rk4_integrate(tree.compiled(), no_friction, q0, qd0, np.zeros(6), 1e-3, 300)
     assert np.abs(q - q0).max() > 0.1  # it moved

@@ -43,7 +43,7 @@ import json, numpy as np, tvsmc
 from tvsmc import Hardware, TwoLinkArm
 from tvsmc.sim.integrators import rk4_integrate
 assert tvsmc.__file__.startswith({root!r}), tvsmc.__file__
-fr = Hardware(coulomb=np.array([0.03, 0.006]), viscous=np.array([0.5, 0.2])).compiled()[3]
+fr = Hardware.paper(coulomb=np.array([0.03, 0.006]), viscous=np.array([0.5, 0.2])).compiled(2)[3]
 q, qd = rk4_integrate(TwoLinkArm().compiled(), fr, np.array([-1.2, 0.4]), np.array([1.0, -2.0]),
                       np.zeros(2), 1e-3, 50)
 st = rk4_integrate.stats
@@ -96,17 +96,17 @@ def _step_experiment(hardware, T=0.05, **ctl):
 
 @pytest.mark.parametrize("d", [1, 3])
 def test_delay_applies_the_command_of_d_periods_ago(d):
-    hw = Hardware(counts_per_rev=None, velocity="ideal", torque_limit=None, delay_periods=d)
+    hw = Hardware.paper(counts_per_rev=None, velocity="ideal", torque_limit=None, delay_periods=d)
     res = simulate(_step_experiment(hw))
     assert res.ok
     np.testing.assert_array_equal(res.u[:d], 0.0)               # nothing has arrived yet
     np.testing.assert_array_equal(res.u[d:], res.u_cmd[:-d])    # the definition, exactly
-    undelayed = simulate(_step_experiment(Hardware(counts_per_rev=None, velocity="ideal", torque_limit=None)))
+    undelayed = simulate(_step_experiment(Hardware.paper(counts_per_rev=None, velocity="ideal", torque_limit=None)))
     assert np.max(np.abs(res.q - undelayed.q)) > 1e-9           # and it changes the motion
 
 
 def test_delay_goes_through_the_limits_and_dac():
-    hw = Hardware(delay_periods=1)
+    hw = Hardware.paper(delay_periods=1)
     res = simulate(_step_experiment(hw, T=0.02))
     lim = hw.torque_limit
     lsb = lim / 2 ** 11
@@ -115,15 +115,15 @@ def test_delay_goes_through_the_limits_and_dac():
 
 
 def test_delay_periods_validated():
-    with pytest.raises(ValueError, match="Hardware: delay_periods = -1 is invalid"):
-        Hardware(delay_periods=-1)
-    with pytest.raises(ValueError, match="Hardware: delay_periods = 0.5 is invalid"):
-        Hardware(delay_periods=0.5)
+    with pytest.raises(ValueError, match="Hardware.paper: delay_periods = -1 is invalid"):
+        Hardware.paper(delay_periods=-1)
+    with pytest.raises(ValueError, match="Hardware.paper: delay_periods = 0.5 is invalid"):
+        Hardware.paper(delay_periods=0.5)
 
 
 def test_torque_limit_none_means_no_limits_and_no_dac():
-    hw = Hardware(torque_limit=None)          # dac_bits keeps its default of 12: ignored, as documented
-    assert hw.dac_bits is None
+    hw = Hardware.paper(torque_limit=None)          # dac_bits keeps its default of 12: ignored, as documented
+    assert hw.torque_limit is None and hw.actuator.compiled(2).limits_on is False
     res = simulate(_step_experiment(hw, T=0.01))
     np.testing.assert_array_equal(res.u, res.u_cmd)
 
@@ -151,7 +151,7 @@ def test_content_keys_equal_for_equal_parameters_and_stable_across_processes():
     c = SlidingModeController(TwoLinkArm(payload=0.25), "time_varying", K=[0.1, 0.02])
     assert a == b and hash(a) == hash(b) and content_key(a) == content_key(b)
     assert a != c and content_key(a) != content_key(c)
-    assert Hardware() == Hardware() and Hardware() != Hardware(delay_periods=1)
+    assert Hardware.paper() == Hardware.paper() and Hardware.paper() != Hardware.paper(delay_periods=1)
     assert SimulationConfig() == SimulationConfig() and SimulationConfig() != SimulationConfig(T=2.0)
     other = _run("""
     import json
@@ -207,8 +207,8 @@ def test_long_horizon_error_blames_T():
 
 def test_a_run_whose_error_grows_far_beyond_its_start_is_flagged():
     # c = 1e5 with the paper's K: the arm spins (issue 9 item 2); the same run with c = 10 settles
-    bad = simulate(_step_experiment(Hardware(), T=1.0, c=1e5))
-    good = simulate(_step_experiment(Hardware(), T=1.0))
+    bad = simulate(_step_experiment(Hardware.paper(), T=1.0, c=1e5))
+    good = simulate(_step_experiment(Hardware.paper(), T=1.0))
     assert bad.ok and bad.runaway and np.max(bad.error_growth()) > 5.0
     assert good.ok and not good.runaway and np.max(good.error_growth()) <= 1.0 + 1e-9
 

@@ -31,7 +31,7 @@ def step_experiment(forcing="time_varying", payload=0.2, model_payload=0.2, hard
     ctl.setdefault("tf", 0.8)
     ctl.setdefault("tn", 0.4)
     return Experiment(TwoLinkArm(payload=payload), SlidingModeController(TwoLinkArm(payload=model_payload), forcing, **ctl),
-                      StepReference(TARGET), hardware if hardware is not None else Hardware(), SimulationConfig(T=T),
+                      StepReference(TARGET), hardware if hardware is not None else Hardware.paper(), SimulationConfig(T=T),
                       label=f"{forcing} {payload}")
 
 
@@ -82,7 +82,7 @@ def test_controller_step_reproduces_simulator():
 
 
 def test_measurement_and_actuator_models():
-    hw = Hardware()
+    hw = Hardware.paper()
     res = simulate(step_experiment(hardware=hw))
     delta = 2 * math.pi / 8192
     assert np.max(np.abs(res.q_meas - res.q)) <= delta / 2 + 1e-12
@@ -102,13 +102,13 @@ def test_measurement_and_actuator_models():
 
 
 def test_velocity_modes_and_limits_are_used():
-    ideal_v = simulate(step_experiment(hardware=Hardware(velocity="ideal")))
+    ideal_v = simulate(step_experiment(hardware=Hardware.paper(velocity="ideal")))
     np.testing.assert_array_equal(ideal_v.qd_meas, ideal_v.qd)
-    diff = simulate(step_experiment(hardware=Hardware(velocity="difference")))
+    diff = simulate(step_experiment(hardware=Hardware.paper(velocity="difference")))
     delta = 2 * math.pi / 8192
     steps = diff.qd_meas * diff.config["config"].Ts / delta
     np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)
-    tight = simulate(step_experiment("exponential", hardware=Hardware(torque_limit=np.array([1.0, 0.3]))))
+    tight = simulate(step_experiment("exponential", hardware=Hardware.paper(torque_limit=np.array([1.0, 0.3]))))
     assert np.max(np.abs(tight.u[:, 0])) <= 1.0 and np.max(np.abs(tight.u[:, 1])) <= 0.3
     assert np.max(np.abs(tight.u_cmd[:, 0])) > 1.0
 
@@ -123,7 +123,7 @@ def _ref_solution(arm, q0, qd0, u, T):
 
 def test_rk4_convergence_order():
     arm = TwoLinkArm(payload=0.2)
-    friction = Hardware.ideal().compiled()[3]
+    friction = Hardware.ideal().compiled(2)[3]
     q0, qd0, u = np.array([-1.2, 0.4]), np.array([1.0, -2.0]), np.array([0.3, -0.05])
     T = 0.2
     ref = _ref_solution(arm, q0, qd0, u, T)
@@ -138,7 +138,7 @@ def test_rk4_convergence_order():
 
 def test_rk4_conserves_energy_of_unforced_arm():
     arm = TwoLinkArm(payload=0.3)
-    friction = Hardware.ideal().compiled()[3]
+    friction = Hardware.ideal().compiled(2)[3]
     q0, qd0 = np.array([0.3, 1.0]), np.array([0.0, 0.0])
     E0 = arm.energy(q0, qd0)
     Ts = 0.08192e-3
@@ -182,9 +182,9 @@ def test_divergence_stops_with_status_not_nan():
     (lambda: SimulationConfig(T=float("nan")), r"^SimulationConfig: T = nan "),
     (lambda: TwoLinkArm(m1=-0.1), r"^TwoLinkArm\.m1 = -0\.1 "),
     (lambda: TwoLinkArm(payload=-0.1), r"^TwoLinkArm\.payload = -0\.1 "),
-    (lambda: Hardware(torque_limit=np.array([0.0, 1.0])), r"^Hardware: torque_limit = "),
-    (lambda: Hardware(torque_limit=np.array([-1.0, 1.0])), r"^Hardware: torque_limit = "),
-    (lambda: Hardware(velocity="magic"), r"^Hardware: velocity = 'magic' "),
+    (lambda: Hardware.paper(torque_limit=np.array([0.0, 1.0])), r"^Hardware.paper: torque_limit = "),
+    (lambda: Hardware.paper(torque_limit=np.array([-1.0, 1.0])), r"^Hardware.paper: torque_limit = "),
+    (lambda: Hardware.paper(velocity="magic"), r"^Hardware.paper: velocity = .magic. "),
     (lambda: SlidingModeController(TwoLinkArm(), K=np.array([np.inf, 1.0])), r"^SlidingModeController: K = "),
     (lambda: SlidingModeController(TwoLinkArm(), c=np.nan), r"^SlidingModeController: c = nan "),
     (lambda: SlidingModeController(TwoLinkArm(), c=-1.0), r"^SlidingModeController: c = "),
@@ -288,7 +288,7 @@ def test_controller_step_checks_its_inputs():
 def test_divergence_with_paper_hardware_stops_promptly():
     """With the tachometer on, a run that blows up within one period must still stop with a status."""
     ex = Experiment(TwoLinkArm(), SlidingModeController(TwoLinkArm(), K=1e5), StepReference(TARGET),
-                    Hardware(torque_limit=None, dac_bits=None), SimulationConfig(Ts=0.05, T=1.0, state_bound=1e300))
+                    Hardware.paper(torque_limit=None, dac_bits=None), SimulationConfig(Ts=0.05, T=1.0, state_bound=1e300))
     res = simulate(ex)
     assert not res.ok and res.status in (Status.STATE_BOUND, Status.NONFINITE_STATE) and "step" in res.message
     assert all(np.all(np.isfinite(a)) for a in (res.q, res.qd, res.u, res.sigma))
@@ -297,7 +297,7 @@ def test_divergence_with_paper_hardware_stops_promptly():
 def test_non_finite_torque_stops_with_status():
     """Finite but enormous bounds make Gamma = D + |H| P overflow: the torque command is not finite."""
     ctl = SlidingModeController(TwoLinkArm(), D=1e308, P={"m_p": 1e308})
-    ex = Experiment(TwoLinkArm(), ctl, StepReference([1.0, 1.0]), Hardware(torque_limit=None, dac_bits=None),
+    ex = Experiment(TwoLinkArm(), ctl, StepReference([1.0, 1.0]), Hardware.paper(torque_limit=None, dac_bits=None),
                     SimulationConfig(q0=np.zeros(2)))
     res = simulate(ex)
     assert res.status == Status.NONFINITE_TORQUE and res.message == "non-finite torque at step 0 (t = 0 s)"

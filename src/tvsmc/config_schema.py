@@ -1,93 +1,37 @@
-"""The schema of experiment files: every key, its type, range, unit, default and meaning.
+"""The schema of scenario files: every key, its type, range, unit, default and meaning, and its validation.
 
-:data:`SCHEMA` (sections of an experiment) and :data:`CLAIM_SCHEMA` (the kinds of claim) are
-read by :mod:`tvsmc.experiment_config` to validate files and by :func:`schema_markdown` to
-write the reference tables of ``docs/config.md``.
+The keys of the components (plants, control laws, sensors, actuators, delays, disturbances,
+integrators) are not written here: each component declares them with :func:`tvsmc.param` on
+its own fields and registers itself (:mod:`tvsmc._registry`); :func:`component_section` reads
+them. This module holds the keys of the other sections (:data:`SCHEMA`), of the claims
+(:data:`CLAIM_SCHEMA`), the validation engine (:func:`check_value`, :func:`check_section`) that
+:mod:`tvsmc.experiment_config` builds scenarios with, and :func:`schema_markdown`, which writes
+the reference tables of ``docs/config.md`` (``python -m tvsmc.config_schema docs/config.md``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
-from typing import Any
+import sys
+from pathlib import Path
 
-from .plants import TwoLinkArm
-from .hardware import Hardware
+from ._registry import Key, component_keys, components
+from .hardware.config import FLAT_KEYS, PAPER_FRICTION, PAPER_TORQUE_LIMIT
+from .hardware.config import STANDARD_COMPONENTS as _HW_STANDARD
 from .sim.simulate import MAX_SUBSTEPS, PAPER_TS
 
-#: Joints of the paper's arm: the defaults of per-joint keys are for it; another plant needs
-#: its own values where a default does not fit (the error says which key).
-N_JOINTS = 2
-
-
-@dataclass(frozen=True, slots=True)
-class Key:
-    """One key of the schema.
-
-    Parameters
-    ----------
-    kind : {"float", "int", "str", "joint", "vec2", "table", "list_str"}
-        ``joint``: a number (every joint) or a list of one number per joint of the plant (its
-        length is checked once the plant is built); ``vec2``: a list of
-        two numbers; ``table``: a table of parameter name -> number; ``list_str``: list of labels.
-    default : object
-        Value when the key is absent (``None``: required, or computed as ``doc`` says).
-    doc : str
-    unit : str
-    lo, hi : float, optional
-        Bounds; ``lo_open`` / ``hi_open`` make them strict.
-    choices : tuple of str, optional
-    allow_false : bool
-        ``false`` is accepted and means "off" (e.g. no torque limits).
-    """
-
-    kind: str
-    default: Any
-    doc: str
-    unit: str = ""
-    lo: float | None = None
-    hi: float | None = None
-    lo_open: bool = False
-    hi_open: bool = False
-    choices: tuple[str, ...] = ()
-    allow_false: bool = False
-    required: bool = False
-
-    def allowed(self) -> str:
-        """What the key accepts, as the tail of an error message."""
-        if self.choices:
-            return "be one of " + ", ".join(repr(c) for c in self.choices)
-        what = {"float": "a number", "int": "an integer", "str": "a string",
-                "joint": "a number or a list of numbers (one per joint)", "vec2": "a list of 2 numbers",
-                "table": "a table of name = number", "list_str": "a non-empty list of case labels"}[self.kind]
-        rng = []
-        if self.lo is not None:
-            rng.append(f"{'>' if self.lo_open else '>='} {self.lo:g}")
-        if self.hi is not None:
-            rng.append(f"{'<' if self.hi_open else '<='} {self.hi:g}")
-        out = f"be {what}" + (" " + " and ".join(rng) if rng else "")
-        if self.allow_false:
-            out += " (or false: off)"
-        return out + (f" [{self.unit}]" if self.unit else "")
+__all__ = ["Key", "SCHEMA", "CLAIM_SCHEMA", "CLAIM_COMMON", "CASE_LABEL", "HARDWARE_ROLES", "SchemaError",
+           "check_value", "check_section", "component_section", "controller_section", "hardware_flat_keys",
+           "schema_markdown", "show", "write_docs"]
 
 
 def _f(default, doc, unit="", lo=None, hi=None, lo_open=False, hi_open=False, kind="float", **kw):
     return Key(kind, default, doc, unit, lo, hi, lo_open, hi_open, **kw)
 
 
-_ARM = TwoLinkArm()
-_HW = Hardware()
-_ARM_UNITS = {"m1": "kg", "m2": "kg", "mb2": "kg", "payload": "kg", "I1": "kg m^2", "I2": "kg m^2",
-              "Im1": "kg m^2", "Im2": "kg m^2", "IM2": "kg m^2", "l1": "m", "l2": "m", "l1c": "m",
-              "l2c": "m", "g": "m/s^2"}
-_ARM_DOCS = {"m1": "mass of link 1", "m2": "mass of link 2", "mb2": "stator mass of motor 2 (at the elbow)",
-             "payload": "true point payload m_p at the tip (the plant's; the model's is controller.model_payload)",
-             "I1": "inertia of link 1 about its mass centre", "I2": "inertia of link 2 about its mass centre",
-             "Im1": "rotor inertia of motor 1", "Im2": "rotor inertia of motor 2",
-             "IM2": "stator inertia of motor 2", "l1": "length of link 1", "l2": "length of link 2",
-             "l1c": "joint 1 to mass centre of link 1", "l2c": "joint 2 to mass centre of link 2",
-             "g": "gravitational acceleration (along -y)"}
+#: Hardware roles of ``[hardware.<role>]`` tables, in order.
+HARDWARE_ROLES = ("sensor", "actuator", "delay", "disturbance")
 
 #: The schema: section -> key -> :class:`Key`. ``""`` is the top level.
 SCHEMA: dict[str, dict[str, Key]] = {
@@ -112,49 +56,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
                            lo=1, kind="int"),
     },
     "plant": {
-        "type": Key("str", "two_link", "the arm: the paper's two-link arm (the keys below up to g), or an n-DOF arm "
-                    "from a URDF file (keys urdf or robot, payload_frame, payload)", choices=("two_link", "urdf")),
-        **{f.name: _f(getattr(_ARM, f.name), _ARM_DOCS[f.name], _ARM_UNITS[f.name],
-                      lo=None if f.name == "g" else 0.0, lo_open=f.name in ("l1", "l2"))
-           for f in dataclasses.fields(TwoLinkArm)},
-        "urdf": Key("str", None, "urdf: path of the URDF file (relative to the scenario file's folder)"),
-        "robot": Key("str", None, "urdf: a robot shipped by the example-robot-data package instead of a file "
-                     "(e.g. 'ur5', 'panda'); give urdf or robot"),
-        "payload_frame": Key("str", None, "urdf: frame of the URDF at which the point payload sits (default: the last "
-                             "link of the chain)"),
+        "type": Key("str", "two_link", "the arm: a registered plant ('two_link': the paper's arm; 'urdf': an n-DOF "
+                    "arm from a URDF file); its keys are listed per type below", required=False),
     },
-    "hardware": {
-        "counts_per_rev": _f(_HW.counts_per_rev, "encoder counts per revolution after quadrature "
-                             "(false: exact angles, then velocity must be 'ideal')", lo=1, kind="int", allow_false=True),
-        "velocity": Key("str", _HW.velocity, "how joint rates are measured", choices=("tachometer", "difference", "ideal")),
-        "tach_clock_hz": _f(_HW.tach_clock_hz, "clock of the tachometer's pulse timer (0: exact timing; otherwise at least 1e5)", "Hz", lo=0),
-        "tach_timeout": _f(_HW.tach_timeout, "time without an encoder edge after which the tachometer reads 0",
-                           "s", lo=0, lo_open=True),
-        "dac_bits": _f(_HW.dac_bits, "resolution of the torque DAC (false: unquantised)", lo=2, hi=32, kind="int",
-                       allow_false=True),
-        "torque_limit": _f(_HW.torque_limit.tolist(), "peak motor torques (assumption of spec section 5; "
-                           "false: no limits and no DAC)", "N m", lo=0, lo_open=True, kind="joint", allow_false=True),
-        "coulomb": _f(_HW.coulomb.tolist(), "Coulomb friction levels (part of the disturbance d)", "N m", lo=0, kind="joint"),
-        "viscous": _f(_HW.viscous.tolist(), "viscous friction coefficients", "N m s/rad", lo=0, kind="joint"),
-        "friction_velocity": _f(_HW.friction_velocity, "smoothing velocity of the Coulomb term", "rad/s",
-                                lo=0, lo_open=True),
-        "delay_periods": _f(0, "computation delay: the torque computed from the samples at t_k is applied from "
-                            "t_(k + delay_periods) on (0: at once, the paper's scenarios; 1: one period, a DSP that "
-                            "computes during the period)", "periods", lo=0, hi=100_000, kind="int"),
-    },
+    "hardware": {},     # flat keys (hardware_flat_keys) and [hardware.<role>] tables (component_section)
     "controller": {
-        "forcing": Key("str", "time_varying", "forcing function: conventional SMC (f = 0), REA-GSMC (7) or TVSMC (10)",
-                       choices=("none", "exponential", "time_varying")),
-        "c": _f(10.0, "slopes c of the switching function (2)", "1/s", lo=0, lo_open=True, kind="joint"),
-        "K": _f([0.10, 0.02], "linear feedback gains of (6)", "N m s/rad", lo=0, lo_open=True, kind="joint"),
-        "D": _f([0.10, 0.02], "disturbance bounds |d_i| <= D_i", "N m", lo=0, kind="joint"),
-        "P": Key("table", {"m_p": 0.1}, "bounds |p_hat_j - p_j| <= P_j by parameter name (J1, J2, mr2, mr1, m_p); "
-                 "others 0", "SI", lo=0),
-        "phi": _f(1.0, "boundary-layer thickness of sat(sigma / phi) (0: sign function)", "rad/s", lo=0, kind="joint"),
-        "tf": _f(0.8, "TVSMC terminal time (used only by forcing = 'time_varying')", "s", lo=0, lo_open=True, kind="joint"),
-        "tn": _f(None, "TVSMC switching time, 0 < tn < tf; default tn_ratio * tf", "s", lo=0, lo_open=True, kind="joint"),
-        "tn_ratio": _f(0.5, "tn / tf when tn is not given (the paper: tn = tf / 2)", lo=0, hi=1, lo_open=True, hi_open=True),
-        "switching": Key("str", "sat", "switching term: sat(sigma / phi) or sgn(sigma)", choices=("sat", "sign")),
+        "type": Key("str", "gsmc", "control law: a registered law (its keys are listed per type below)"),
         "model_payload": _f(0.2, "payload of the controller's model, m_p_hat (the rest of the model is [plant])",
                             "kg", lo=0),
     },
@@ -201,111 +108,59 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
 }
 
-# --------------------------------------------------------------------------- controller types (issue 7)
-# [controller] type = ... selects the control law. The keys above (SCHEMA["controller"]) are those of
-# type = "gsmc" (the default, so existing scenarios are unchanged); each other type has its own keys
-# (CONTROLLER_KEYS[type]); "type" and "model_payload" are common to all. The builders live in
-# tvsmc.experiment_config.CONTROLLER_TYPES.
-_SW = Key("str", "sat", "switching term: sat(s / phi) or sgn(s)", choices=("sat", "sign"))
-_D = _f([0.10, 0.02], "disturbance bounds of the torque-level robust term, gamma_i = D_i + sum_j |H_ij| P_j", "N m",
-        lo=0, kind="joint")
-_P = Key("table", {"m_p": 0.1}, "bounds |p_hat_j - p_j| <= P_j by parameter name (J1, J2, mr2, mr1, m_p); others 0",
-         "SI", lo=0)
-_COMMON_CTL = ("type", "model_payload")
-CONTROLLER_KEYS: dict[str, dict[str, Key]] = {
-    "gsmc": {k: v for k, v in SCHEMA["controller"].items() if k not in _COMMON_CTL},
-    "smc": {
-        "lam": _f(10.0, "slope Lambda of s = e' + Lambda e (Slotine and Li 1991)", "1/s", lo=0, lo_open=True, kind="joint"),
-        "K": _f([0.10, 0.02], "linear gain K_D of -K_D s", "N m s/rad", lo=0, lo_open=True, kind="joint"),
-        "D": _D, "P": _P,
-        "eta": _f(0.01, "reaching margin eta of s s' <= -eta |s|", "N m", lo=0, lo_open=True, kind="joint"),
-        "phi": _f(1.0, "boundary layer of sat(s / phi) (0: sign function)", "rad/s", lo=0, kind="joint"),
-        "switching": _SW,
-    },
-    "terminal": {
-        "beta": _f(5.0, "gain of s = e' + beta sig(e)^(q/p) (Man, Paplinski and Wu 1994)", "", lo=0, lo_open=True,
-                   kind="joint"),
-        "p": _f(5, "odd integer p of the power q/p < 1", lo=1, kind="int"),
-        "q": _f(3, "odd integer q < p", lo=1, kind="int"),
-        "K": _f(5.0, "linear reaching gain (acceleration level)", "1/s", lo=0, kind="joint"),
-        "eta": _f(20.0, "switching gain (acceleration level)", "rad/s^2", lo=0, lo_open=True, kind="joint"),
-        "phi": _f(0.2, "boundary layer of sat(s / phi) (0: sign function)", "rad/s", lo=0, kind="joint"),
-        "e_min": _f(1e-3, "the singular factor |e|^(q/p - 1) is evaluated at max(|e|, e_min)", "rad", lo=0,
-                    lo_open=True),
-        "D": _D, "P": _P, "switching": _SW,
-    },
-    "nonsingular_terminal": {
-        "beta": _f(10.0, "gain of s = e + (1/beta) sig(e')^(p/q) (Feng, Yu and Man 2002)", "", lo=0, lo_open=True,
-                   kind="joint"),
-        "p": _f(5, "odd integer p, 1 < p/q < 2", lo=1, kind="int"),
-        "q": _f(3, "odd integer q", lo=1, kind="int"),
-        "K": _f(0.0, "linear reaching gain (acceleration level; 0: the published law)", "1/s^2", lo=0, kind="joint"),
-        "eta": _f(20.0, "switching gain (acceleration level)", "rad/s^2", lo=0, lo_open=True, kind="joint"),
-        "phi": _f(0.03, "boundary layer of sat(s / phi) (0: sign function)", "rad", lo=0, kind="joint"),
-        "D": _D, "P": _P, "switching": _SW,
-    },
-    "fast_terminal": {
-        "k1": _f(1.0, "gain k1 of s = e + k1 sig(e)^lam1 + k2 sig(e')^lam2 (Yang and Yang 2011)", "", lo=0,
-                 lo_open=True, kind="joint"),
-        "k2": _f(0.1, "gain k2 of the nonsingular term", "", lo=0, lo_open=True, kind="joint"),
-        "lam1": _f(2.0, "power lam1 > lam2", lo=1, lo_open=True),
-        "lam2": _f(5.0 / 3.0, "power lam2, 1 < lam2 < 2", lo=1, hi=2, lo_open=True, hi_open=True),
-        "K": _f(0.0, "linear reaching gain (acceleration level)", "1/s^2", lo=0, kind="joint"),
-        "eta": _f(20.0, "switching gain (acceleration level)", "rad/s^2", lo=0, lo_open=True, kind="joint"),
-        "phi": _f(0.03, "boundary layer of sat(s / phi) (0: sign function)", "rad", lo=0, kind="joint"),
-        "D": _D, "P": _P, "switching": _SW,
-    },
-    "super_twisting": {
-        "c": _f(10.0, "slope of s = e' + c e", "1/s", lo=0, lo_open=True, kind="joint"),
-        "k1": _f(15.0, "gain of -k1 sig(s)^(1/2) (Levant 1993; 1.5 sqrt(L) for |perturbation rate| <= L)",
-                 "(rad/s)^(1/2)/s", lo=0, lo_open=True, kind="joint"),
-        "k2": _f(110.0, "gain of z' = -k2 sgn(s) (1.1 L)", "rad/s^3", lo=0, lo_open=True, kind="joint"),
-    },
-    "computed_torque": {
-        "Kp": _f(100.0, "proportional gain of qdd_d - Kd e' - Kp e (wn^2)", "1/s^2", lo=0, lo_open=True, kind="joint"),
-        "Kd": _f(20.0, "derivative gain (2 zeta wn)", "1/s", lo=0, lo_open=True, kind="joint"),
-    },
-    "pd_gravity": {
-        "Kp": _f([2.0, 0.5], "proportional gain of -Kp e - Kd e' + g_hat(q)", "N m/rad", lo=0, lo_open=True, kind="joint"),
-        "Kd": _f([0.3, 0.07], "derivative gain", "N m s/rad", lo=0, lo_open=True, kind="joint"),
-    },
-}
-CONTROLLER_TYPE_KEY = Key("str", "gsmc", "control law: the paper's GSMC (the keys of this table), or another law "
-                          "with its own keys (tables below)", choices=tuple(CONTROLLER_KEYS))
-SCHEMA["controller"] = {"type": CONTROLLER_TYPE_KEY, **SCHEMA["controller"]}
 
-
-def controller_schema(ctype: str) -> dict[str, Key]:
-    """The keys of ``[controller]`` for ``type = ctype`` (common keys first)."""
-    common = {k: SCHEMA["controller"][k] for k in _COMMON_CTL}
-    return {**common, **CONTROLLER_KEYS[ctype]}
-
-
-def _controller_types_markdown() -> list[str]:
-    out = []
-    for ctype, keys in CONTROLLER_KEYS.items():
-        if ctype == "gsmc":
-            continue
-        out.append(f"### [controller] with type = \"{ctype}\"\n")
-        out.append("Also `controller.type` and `controller.model_payload` as above.\n")
-        out.append("| key | accepts | default | unit | meaning |\n|---|---|---|---|---|")
-        for name, key in keys.items():
-            acc = key.allowed().removeprefix("be ").split(" [")[0].replace("|", "\\|")
-            dflt = "`" + _toml(key.default) + "`"
-            out.append(f"| `controller.{name}` | {acc} | {dflt} | {key.unit or '-'} | {key.doc.replace('|', chr(92) + '|')} |")
-        out.append("")
-    return out
-# --------------------------------------------------------------------------- end of controller types
+SCHEMA["simulation"]["integrator"] = Key("str", "rk4", "integrator of the plant over each sub-step: a registered "
+                                         "integrator ('rk4': classical Runge-Kutta; 'semi_implicit_euler')")
+SCHEMA["simulation"]["substeps"] = _f(1, "integrator sub-steps of the plant per control period", lo=1,
+                                      hi=MAX_SUBSTEPS, kind="int")
 
 _CLOSED_SECTIONS = ("simulation", "plant", "hardware", "controller", "reference", "metrics", "plot")
 _IDEAL_SECTIONS = ("ideal", "metrics", "plot")
-_CASE_OVERRIDES = {"closed_loop": ("simulation", "plant", "hardware", "controller", "reference"), "ideal": ("ideal",)}
-_STEP_KEYS = {"type", "q_d", "delta"}
-_TWO_LINK_KEYS = {"type", *(f.name for f in dataclasses.fields(TwoLinkArm))}
-_URDF_KEYS = {"type", "urdf", "robot", "payload_frame", "payload"}
-_CIRCLE_KEYS = {"type", "center", "radius", "omega", "elbow", "t_blend", "q_start", "workspace_margin"}
+#: Sections of each kind of scenario, and those a case may override.
+SECTIONS = {"closed_loop": _CLOSED_SECTIONS, "ideal": _IDEAL_SECTIONS}
+CASE_OVERRIDES = {"closed_loop": ("simulation", "plant", "hardware", "controller", "reference"), "ideal": ("ideal",)}
+#: Keys of [reference] by type.
+REFERENCE_KEYS = {"step": {"type", "q_d", "delta"},
+                  "circle": {"type", "center", "radius", "omega", "elbow", "t_blend", "q_start", "workspace_margin"}}
 
-_CASES_KEY = Key("str", None, "case label, unique in the scenario", required=True)
+
+def _paper_default(role: str, name: str):
+    """The default of a flat [hardware] key on the paper's two-link arm (the docs' column)."""
+    if name == "torque_limit":
+        return list(PAPER_TORQUE_LIMIT)
+    if name in PAPER_FRICTION:
+        return list(PAPER_FRICTION[name])
+    return None
+
+
+def hardware_flat_keys() -> dict[str, Key]:
+    """The flat keys of [hardware] (today's settings), each the key of a standard component.
+
+    The default shown is the paper's hardware for the two-link arm; on a URDF arm the torque
+    limits default to the URDF's effort limits and friction to 0.
+    """
+    out = {}
+    for flat, (role, fname) in FLAT_KEYS.items():
+        key = component_keys(_HW_STANDARD[role])[fname]
+        dflt = _paper_default(role, fname)
+        out[flat] = dataclasses.replace(key, default=key.default if dflt is None else dflt,
+                                        doc=key.doc + f" (= [hardware.{role}] {fname})")
+    return out
+
+
+def component_section(role: str, ctype: str) -> dict[str, Key]:
+    """The keys of a component table (``[hardware.sensor]``, ...) for ``type = ctype``: type first."""
+    cls = components(role)[ctype]
+    return {"type": Key("str", ctype, f"the {role}: a registered {role}"), **component_keys(cls)}
+
+
+def controller_section(ctype: str, cls=None) -> dict[str, Key]:
+    """The keys of ``[controller]`` for ``type = ctype`` (the common keys first)."""
+    cls = cls or components("controller")[ctype]
+    return {**SCHEMA["controller"], **component_keys(cls)}
+
+
+CASE_LABEL = Key("str", None, "case label, unique in the scenario", required=True)
 
 #: Claims: type -> key -> Key (``text`` and ``type`` are common to all).
 CLAIM_SCHEMA: dict[str, dict[str, Key]] = {
@@ -350,55 +205,164 @@ CLAIM_SCHEMA: dict[str, dict[str, Key]] = {
         "max": _f(1e-3, "max contour error over t >= metrics.contour_after must be below this", "m", lo=0, lo_open=True),
     },
 }
-_CLAIM_COMMON = {"type": Key("str", None, "kind of claim", required=True, choices=tuple(CLAIM_SCHEMA)),
+CLAIM_COMMON = {"type": Key("str", None, "kind of claim", required=True, choices=tuple(CLAIM_SCHEMA)),
                  "text": Key("str", "", "the claim in words (default: generated from the type and keys)")}
 
 
-def _show(value) -> str:
+def show(value) -> str:
     if isinstance(value, str):
         return repr(value)
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, list):
-        return "[" + ", ".join(_show(v) for v in value) + "]"
+        return "[" + ", ".join(show(v) for v in value) + "]"
     if isinstance(value, dict):
-        return "{" + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + "}"
+        return "{" + ", ".join(f"{k} = {show(v)}" for k, v in value.items()) + "}"
     return repr(value)
 
 
-def _toml(value) -> str:
+def toml_value(value) -> str:
     """A value as TOML would write it (for the docs)."""
     if isinstance(value, str):
         return '"' + value + '"'
     if isinstance(value, list):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
     if isinstance(value, dict):
-        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
-    return _show(value)
+        return "{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + " }"
+    return show(value)
+
+
+
+# --------------------------------------------------------------------------- validation engine
+class SchemaError(ValueError):
+    """A bad key or value, its message starting with the key path."""
+
+
+def bad(path: str, value, allowed: str) -> SchemaError:
+    """The error ``"{path} = {value} is invalid: must {allowed}"``."""
+    return SchemaError(f"{path} = {show(value)} is invalid: must {allowed}")
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check_value(path: str, key: Key, v):
+    """Validate one value; return it normalised (floats, lists of floats, None for false)."""
+    if key.allow_false and v is False:
+        return None
+    k, err = key.kind, bad(path, v, key.allowed())
+    if k == "str":
+        if not isinstance(v, str) or (key.choices and v not in key.choices):
+            raise err
+        return v
+    if k == "bool":
+        if not isinstance(v, bool):
+            raise err
+        return v
+    if k == "list_str":
+        if not (isinstance(v, list) and v and all(isinstance(x, str) for x in v)):
+            raise err
+        return list(v)
+    if k == "table":
+        if not isinstance(v, dict):
+            raise err
+        return {name: check_value(f"{path}.{name}", dataclasses.replace(key, kind="float"), x) for name, x in v.items()}
+    if k == "int":
+        xs = [v] if isinstance(v, int) and not isinstance(v, bool) else None
+    elif k == "float" or (k == "joint" and _is_num(v)):
+        xs = [v] if _is_num(v) else None
+    else:  # a list per joint (its length is checked against the plant later), or a 2-vector
+        ok = isinstance(v, list) and (len(v) >= 1 if k == "joint" else len(v) == 2) and all(_is_num(x) for x in v)
+        xs = v if ok else None
+    if xs is None or not all(key.in_range(float(x)) for x in xs):
+        raise err
+    return v if k == "int" else [float(x) for x in v] if isinstance(v, list) else float(v)
+
+
+def check_section(path: str, schema: dict[str, Key], table, allowed_keys=None, fill: bool = True) -> dict:
+    """Validate a table against ``schema``: unknown keys, types, ranges, required keys.
+
+    Absent keys get their defaults (``fill``); ``allowed_keys`` narrows the keys accepted.
+    """
+    if not isinstance(table, dict):
+        raise bad(path.rstrip("."), table, "be a table")
+    keys = set(schema) if allowed_keys is None else allowed_keys
+    for name in table:
+        if name not in keys:
+            raise SchemaError(f"{path}{name} is not a known key; allowed here: {', '.join(sorted(keys))}")
+    out = {}
+    for name, key in schema.items():
+        if name in table:
+            out[name] = check_value(path + name, key, table[name])
+        elif key.required:
+            raise SchemaError(f"{path}{name} is required: must {key.allowed()}")
+        elif fill and (allowed_keys is None or name in allowed_keys):
+            out[name] = key.default
+    return out
+
+
+# --------------------------------------------------------------------------- docs/config.md
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def _default_cell(key: Key) -> str:
+    if key.required:
+        return "required"
+    if key.default is None:
+        return "see meaning"
+    return "`" + toml_value(key.default) + "`"
+
+
+def _table(prefix: str, keys: dict[str, Key]) -> list[str]:
+    out = ["| key | accepts | default | unit | meaning |", "|---|---|---|---|---|"]
+    for name, key in keys.items():
+        acc = key.allowed().removeprefix("be ").split(" [")[0].replace("|", "\\|")
+        out.append(f"| `{prefix}{name}` | {acc} | {_default_cell(key)} | {key.unit or '-'} | {_cell(key.doc)} |")
+    return out + [""]
+
+
+def _doc_line(cls) -> str:
+    doc = (cls.__doc__ or "").strip().splitlines()
+    return doc[0] if doc else cls.__name__
 
 
 def schema_markdown() -> str:
-    """Reference tables of every key (section, key, type, default, unit, meaning) as Markdown."""
-    def default(key: Key) -> str:
-        if key.required:
-            return "required"
-        if key.default is None:
-            return "see meaning"
-        return "`" + _toml(key.default) + "`"
-
-    def cell(text: str) -> str:
-        return text.replace("|", "\\|")
-
-    out = []
+    """Reference tables of every key (section, key, type, default, unit, meaning) as Markdown,
+    the components' from the registry."""
     titles = {"": "Top level"}
+    out = []
     for sec, keys in SCHEMA.items():
+        if sec == "hardware":
+            out.append("### [hardware]\n")
+            out.append("The hardware is one component per role, each a table `[hardware.<role>]` with its "
+                       "`type` and keys (below); the flat keys of this table set the keys of the standard "
+                       "components (`encoder`, `dac`, `periods`, `friction`) and may not be mixed with a "
+                       "table of the same role. Defaults: the paper's hardware on the two-link arm; on a URDF "
+                       "arm the torque limits are the URDF's effort limits and friction is 0.\n")
+            out += _table("hardware.", hardware_flat_keys())
+            for role in HARDWARE_ROLES:
+                for name, cls in components(role).items():
+                    out.append(f"### [hardware.{role}] with type = \"{name}\"\n")
+                    out.append(f"{_doc_line(cls)} (`{cls.__module__}.{cls.__name__}`)\n")
+                    out += _table(f"hardware.{role}.", component_section(role, name))
+            continue
+        if sec == "plant":
+            for name, cls in components("plant").items():
+                out.append(f"### [plant] with type = \"{name}\"\n")
+                out.append(f"{_doc_line(cls)} (`{cls.__module__}.{cls.__name__}`)\n")
+                keys_of = getattr(cls, "config_keys", None)
+                out += _table("plant.", {"type": SCHEMA["plant"]["type"], **(keys_of() if keys_of else component_keys(cls))})
+            continue
+        if sec == "controller":
+            for name, cls in components("controller").items():
+                out.append(f"### [controller] with type = \"{name}\"" + (" (the default)" if name == "gsmc" else "") + "\n")
+                out.append(f"{_doc_line(cls)} (`{cls.__module__}.{cls.__name__}`)\n")
+                out += _table("controller.", controller_section(name, cls))
+            continue
         out.append(f"### {titles.get(sec, '[' + sec + ']')}\n")
-        out.append("| key | accepts | default | unit | meaning |\n|---|---|---|---|---|")
-        for name, key in keys.items():
-            acc = key.allowed().removeprefix("be ").split(" [")[0].replace("|", "\\|")
-            out.append(f"| `{(sec + '.') if sec else ''}{name}` | {acc} | {default(key)} | {key.unit or '-'} | {cell(key.doc)} |")
-        out.append("")
-    out += _controller_types_markdown()  # issue 7: keys of the other control laws
+        out += _table((sec + ".") if sec else "", keys)
     out.append("### [[claims]]\n")
     out.append("Every claim has `type` (one of " + ", ".join(f"`{t}`" for t in CLAIM_SCHEMA) + ") and an optional "
                "`text` (default: generated from the keys).\n")
@@ -406,5 +370,27 @@ def schema_markdown() -> str:
     for ctype, keys in CLAIM_SCHEMA.items():
         for name, key in keys.items():
             acc = key.allowed().removeprefix("be ").split(" [")[0]
-            out.append(f"| `{ctype}` | `{name}` | {acc} | {default(key)} | {key.unit or '-'} | {cell(key.doc)} |")
+            out.append(f"| `{ctype}` | `{name}` | {acc} | {_default_cell(key)} | {key.unit or '-'} | {_cell(key.doc)} |")
     return "\n".join(out) + "\n"
+
+
+_BEGIN = "<!-- generated by python -m tvsmc.config_schema: begin -->"
+_END = "<!-- generated by python -m tvsmc.config_schema: end -->"
+
+
+def write_docs(path: str | Path) -> bool:
+    """Replace the generated part of ``docs/config.md`` with :func:`schema_markdown`; True if it changed."""
+    from ._io import atomic_write_text
+
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    a, b = text.index(_BEGIN) + len(_BEGIN), text.index(_END)
+    new = text[:a] + "\n" + schema_markdown() + text[b:]
+    if new != text:
+        atomic_write_text(path, new)
+    return new != text
+
+
+if __name__ == "__main__":  # python -m tvsmc.config_schema docs/config.md
+    changed = write_docs(sys.argv[1])
+    print(f"{'wrote' if changed else 'unchanged'} {sys.argv[1]}")

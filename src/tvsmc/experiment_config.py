@@ -1,11 +1,17 @@
-"""Experiment files: a TOML schema that builds :class:`tvsmc.Experiment` objects.
+"""Scenario files: TOML that builds :class:`tvsmc.Experiment` objects from registered components.
 
 A scenario file describes one experiment of the paper (spec section 7) or a user's own: shared
 settings in sections (``[simulation]``, ``[plant]``, ``[hardware]``, ``[controller]``,
 ``[reference]``, ``[metrics]``, ``[plot]``; or ``[ideal]`` for the ideal sliding motion), a list
 of ``[[cases]]`` that override some of them, and a list of ``[[claims]]`` that
-:mod:`tvsmc.reproduce` checks against the computed metrics. Every key, its unit and its
-default are in :data:`tvsmc.config_schema.SCHEMA` (and in ``docs/config.md``).
+:mod:`tvsmc.reproduce` checks against the computed metrics. The keys of each component come
+from the component's own class (:mod:`tvsmc._registry`); the others and the validation engine
+are in :mod:`tvsmc.config_schema`; all are listed in ``docs/config.md``.
+
+One loader (:func:`load_scenario`, :func:`read_scenario_file`) knows the file's folder, against
+which relative paths (``plant.urdf``) resolve, whatever command reads it. A component named
+``type = "module:Class"`` must already be imported (``tvsmc --plugin MODULE``, or the user's
+own code) or offered by an installed entry point: loading a file never imports code.
 
 Validation is strict: an unknown key, a value of the wrong type or out of range raises
 :class:`ValueError` naming the key path (``controller.tf``, ``cases[1].plant.payload``), the
@@ -25,7 +31,6 @@ ValueError: <dict>: controller.tf = -1.0 is invalid: must be a number or a list 
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
 import tomllib
 from dataclasses import dataclass
@@ -34,18 +39,23 @@ from typing import Any
 
 import numpy as np
 
-from .config_schema import (_CASE_OVERRIDES, _CASES_KEY, _CIRCLE_KEYS, _CLAIM_COMMON, _CLOSED_SECTIONS,
-                            _IDEAL_SECTIONS, _STEP_KEYS, _TWO_LINK_KEYS, _URDF_KEYS, CLAIM_SCHEMA, CONTROLLER_KEYS,
-                            CONTROLLER_TYPE_KEY, SCHEMA, Key, _show, controller_schema, schema_markdown)
-from .control import (ComputedTorque, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
-                      SlidingModeController, SuperTwistingSMC, TerminalSMC)
+from ._registry import component_keys, lookup
+from .config_schema import (CASE_LABEL, CASE_OVERRIDES, CLAIM_COMMON, CLAIM_SCHEMA, HARDWARE_ROLES, REFERENCE_KEYS,
+                            SCHEMA, SECTIONS, Key, SchemaError, bad, check_section, check_value, component_section,
+                            controller_section, hardware_flat_keys, schema_markdown, show)
 from .forcing import ExponentialForcing, TimeVaryingForcing, ZeroForcing
+from .hardware import FLAT_KEYS, Hardware
+from .hardware.config import PAPER_FRICTION, PAPER_TORQUE_LIMIT, STANDARD_COMPONENTS as _STANDARD
 from .plants import TwoLinkArm
-from .sim import Experiment, Hardware, SimulationConfig
+from .sim import Experiment, SimulationConfig
 from .trajectories import CircleReference, StepReference
 
-__all__ = ["SCHEMA", "CLAIM_SCHEMA", "CONTROLLER_TYPES", "Key", "CaseSpec", "ClaimSpec", "Scenario", "parse_scenario",
-           "load_scenario", "schema_markdown"]
+__all__ = ["SCHEMA", "CLAIM_SCHEMA", "Key", "CaseSpec", "ClaimSpec", "Scenario", "parse_scenario", "load_scenario",
+           "read_scenario_file", "schema_markdown"]
+
+_Err = SchemaError
+_bad = bad
+
 
 @dataclass(frozen=True, slots=True)
 class CaseSpec:
@@ -60,7 +70,11 @@ class CaseSpec:
         The closed-loop run (``kind = "closed_loop"``).
     ideal : ForcingFunction or None
         The scalar forcing function (``kind = "ideal"``).
-    forcing : str
+    law : str
+        The registered name of the control law (``controller.type``; ``"ideal"`` for the ideal motion).
+    forcing : str or None
+        The GSMC forcing function (``"none"``, ``"exponential"``, ``"time_varying"``) of a
+        GSMC law or of the ideal motion; None for the other laws.
     tf, tn : float, list of float or None
         None when the forcing has no terminal time.
     payload : float or None
@@ -71,7 +85,8 @@ class CaseSpec:
     settings: dict
     experiment: Experiment | None
     ideal: Any
-    forcing: str
+    law: str
+    forcing: str | None
     tf: Any
     tn: Any
     payload: float | None
@@ -91,7 +106,8 @@ class Scenario:
     """A validated scenario: cases to run and claims to check.
 
     ``builtin`` is True only for the unmodified built-ins (:func:`tvsmc.scenarios.load`): the
-    report calls only those the paper's experiments.
+    report calls only those the paper's experiments. ``base_dir`` is the folder relative
+    paths of the file resolve against (None: the current folder).
     """
 
     name: str
@@ -102,6 +118,7 @@ class Scenario:
     claims: tuple[ClaimSpec, ...]
     source: str
     builtin: bool = False
+    base_dir: Path | None = None
 
     def case(self, label: str) -> CaseSpec:
         for c in self.cases:
@@ -110,72 +127,7 @@ class Scenario:
         raise KeyError(label)
 
 
-# --------------------------------------------------------------------------- validation
-class _Err(ValueError):
-    pass
-
-
-def _bad(path: str, value, allowed: str) -> ValueError:
-    return _Err(f"{path} = {_show(value)} is invalid: must {allowed}")
-
-
-def _is_num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _in_range(key: Key, x: float) -> bool:
-    return (math.isfinite(x) and (key.lo is None or (x > key.lo if key.lo_open else x >= key.lo))
-            and (key.hi is None or (x < key.hi if key.hi_open else x <= key.hi)))
-
-
-def _value(path: str, key: Key, v):
-    """Validate one value; return it normalised (floats, lists of floats, None for false)."""
-    if key.allow_false and v is False:
-        return None
-    k, bad = key.kind, _bad(path, v, key.allowed())
-    if k == "str":
-        if not isinstance(v, str) or (key.choices and v not in key.choices):
-            raise bad
-        return v
-    if k == "list_str":
-        if not (isinstance(v, list) and v and all(isinstance(x, str) for x in v)):
-            raise bad
-        return list(v)
-    if k == "table":
-        if not isinstance(v, dict):
-            raise bad
-        return {name: _value(f"{path}.{name}", dataclasses.replace(key, kind="float"), x) for name, x in v.items()}
-    if k == "int":
-        xs = [v] if isinstance(v, int) and not isinstance(v, bool) else None
-    elif k == "float" or (k == "joint" and _is_num(v)):
-        xs = [v] if _is_num(v) else None
-    else:  # a list per joint (its length is checked against the plant later), or a 2-vector
-        ok = isinstance(v, list) and (len(v) >= 1 if k == "joint" else len(v) == 2) and all(_is_num(x) for x in v)
-        xs = v if ok else None
-    if xs is None or not all(_in_range(key, float(x)) for x in xs):
-        raise bad
-    return v if k == "int" else [float(x) for x in v] if isinstance(v, list) else float(v)
-
-
-def _section(path: str, schema: dict[str, Key], table, allowed_keys=None) -> dict:
-    """Validate a table against ``schema``: unknown keys, types, ranges, required keys."""
-    if not isinstance(table, dict):
-        raise _bad(path.rstrip("."), table, "be a table")
-    keys = set(schema) if allowed_keys is None else allowed_keys
-    for name in table:
-        if name not in keys:
-            raise _Err(f"{path}{name} is not a known key; allowed here: {', '.join(sorted(keys))}")
-    out = {}
-    for name, key in schema.items():
-        if name in table:
-            out[name] = _value(path + name, key, table[name])
-        elif key.required:
-            raise _Err(f"{path}{name} is required: must {key.allowed()}")
-        elif allowed_keys is None or name in allowed_keys:
-            out[name] = key.default
-    return out
-
-
+# --------------------------------------------------------------------------- per-joint values
 class _Joints:
     """Per-joint values of one case, checked against the plant's joint count n."""
 
@@ -183,69 +135,29 @@ class _Joints:
         self.kp, self.s, self.n, self.plant_type = kp, s, n, plant_type
 
     def __call__(self, sec: str, name: str, fallback=None) -> np.ndarray:
-        """``sec.name`` as an array of shape (n,); a scalar is broadcast.
+        """``sec.name`` of a non-component section as an array of shape (n,); a scalar is broadcast.
 
-        ``fallback`` replaces the schema default (which is for the paper's two-link arm) when
-        the plant has another joint count and the key was not given.
+        ``fallback`` replaces the schema default (the paper's two-link arm's) when the plant
+        has another joint count and the key was not given.
         """
         v = self.s[sec][name]
         default = SCHEMA[sec][name].default
-        if v is default and fallback is not None and self.plant_type == "urdf":
-            # the default is the two-link arm's; a URDF arm has its own (e.g. its effort limits)
-            return np.broadcast_to(np.asarray(fallback, dtype=float), (self.n,)).copy()
         if v is default and isinstance(v, list) and len(v) != self.n:
             if fallback is None:
-                raise _Err(f"{self.kp(sec, name)} must be given for this plant: its default {_show(v)} is for the "
+                raise _Err(f"{self.kp(sec, name)} must be given for this plant: its default {show(v)} is for the "
                            f"two-link arm, the plant ({self.plant_type}) has {self.n} joints")
             return np.broadcast_to(np.asarray(fallback, dtype=float), (self.n,)).copy()
-        a = np.asarray(v, dtype=float)
-        if a.ndim == 1 and a.size != self.n:
-            raise _bad(self.kp(sec, name), v, f"be a number or a list of {self.n} numbers, one per joint of the plant "
-                       f"({self.plant_type}, {self.n} joints)")
-        return np.broadcast_to(a, (self.n,)).copy()
+        return self.sized(self.kp(sec, name), v)
 
-
-def _robot_urdf(name: str) -> Path:
-    """Path of a URDF shipped by the example-robot-data package (``ur5``, ``panda``, ...)."""
-    from importlib import metadata
-
-    try:
-        files = metadata.files("example-robot-data") or []
-    except metadata.PackageNotFoundError:
-        raise _Err(f"plant.robot = {name!r} needs the example-robot-data package: pip install example-robot-data") from None
-    urdfs = {Path(str(f)).stem: f for f in files if str(f).endswith(".urdf")}
-    preferred = {"ur5": "ur5_robot", "ur3": "ur3_robot", "ur10": "ur10_robot", "panda": "panda"}
-    stem = preferred.get(name, name)
-    if stem not in urdfs:
-        arms = sorted(k for k in urdfs if k in preferred.values() or k.startswith(("ur", "panda", "kinova", "z1")))
-        raise _bad("plant.robot", name, f"name a URDF of example-robot-data, e.g. {', '.join(arms[:12])}")
-    return Path(urdfs[stem].locate())
-
-
-def _build_plant(kp, s: dict, base_dir: Path | None):
-    pl = s["plant"]
-    if pl["type"] == "two_link":
-        return _wrap(kp("plant"), lambda: TwoLinkArm(**{k: v for k, v in pl.items() if k != "type"}))
-    from .plants.urdf import from_urdf
-
-    if (pl.get("urdf") is None) == (pl.get("robot") is None):
-        raise _Err(f"{kp('plant', 'urdf', 'robot')}: give exactly one of plant.urdf (a file) and plant.robot (a "
-                   "robot of example-robot-data) for plant.type = 'urdf'")
-    if pl.get("urdf") is not None:
-        path = Path(pl["urdf"])
-        if not path.is_absolute() and base_dir is not None:
-            path = base_dir / path
-    else:
-        path = _robot_urdf(pl["robot"])
-    if not path.is_file():
-        raise _bad(kp("plant", "urdf"), str(pl["urdf"]), f"name an existing URDF file (looked for {path})")
-    kwargs = {"payload": pl["payload"]}
-    if pl.get("payload_frame") is not None:
-        kwargs["payload_frame"] = pl["payload_frame"]
-    try:
-        return _wrap(kp("plant"), lambda: from_urdf(path, **kwargs))
-    except ImportError:
-        raise _Err(f"{kp('plant', 'type')} = 'urdf' needs Pinocchio: pip install \"tvsmc[urdf]\"") from None
+    def sized(self, path: str, v) -> np.ndarray | float:
+        """A validated per-joint value: a scalar stays one (the component broadcasts it); a list
+        must have one entry per joint."""
+        if isinstance(v, list):
+            if len(v) != self.n:
+                raise _bad(path, v, f"be a number or a list of {self.n} numbers, one per joint of the plant "
+                           f"({self.plant_type}, {self.n} joints)")
+            return np.asarray(v, dtype=float)
+        return v
 
 
 def _scalar_or_list(x):
@@ -256,30 +168,104 @@ def _scalar_or_list(x):
 
 
 def _wrap(path: str, build):
-    """Run ``build()``; re-raise a model's ValueError with the config path in front."""
+    """Run ``build()``; re-raise a component's ValueError or TypeError with the config path in front."""
     try:
         return build()
     except _Err:
         raise
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         raise _Err(f"{path}: {exc}") from None
 
 
-def _build_closed_loop(kp, s: dict, base_dir: Path | None = None) -> tuple:
+# --------------------------------------------------------------------------- builders
+def _plant_schema(cls) -> dict[str, Key]:
+    keys = cls.config_keys() if hasattr(cls, "config_keys") else component_keys(cls)
+    return {"type": SCHEMA["plant"]["type"], **keys}
+
+
+def _build_plant(kp, s: dict, base_dir: Path | None):
+    pl = s["plant"]
+    cls = lookup("plant", pl["type"], where=kp("plant", "type"))
+    values = {k: v for k, v in pl.items() if k != "type"}
+    if hasattr(cls, "from_config"):
+        return _wrap(kp("plant"), lambda: cls.from_config(values, base_dir=base_dir, where=kp("plant")))
+    return _wrap(kp("plant"), lambda: cls(**values))
+
+
+def _build_controller(kp, ctl: dict, raw_keys: set, model, joints):
+    cls = lookup("controller", ctl["type"], where=kp("controller", "type"))
+    keys = component_keys(cls)
+    if "tn" in raw_keys and "tn_ratio" in raw_keys:
+        raise _Err(f"{kp('controller', 'tn', 'tn_ratio')} and tn_ratio are both given; give tn (seconds) or "
+                   "tn_ratio (a fraction of tf), not both")
+    if "P" in keys:
+        names = model.parameter_names
+        for name in ctl.get("P") or {}:
+            if name not in names:
+                raise _Err(f"{kp('controller', 'P')}.{name} is not a parameter of the model; allowed: {', '.join(names)}")
+    table = {k: v for k, v in ctl.items() if k in keys}
+    values = {}
+    for name, v in table.items():
+        key = keys[name]
+        values[name] = (joints.sized(kp("controller", name), v) if key.kind == "joint"
+                        else dict(v) if key.kind == "table" else v)
+    return _wrap(kp("controller"), lambda: cls(model=model, **values))
+
+
+def _paper_base(plant) -> dict:
+    """The standard components' settings a scenario starts from: the paper's hardware on the
+    two-link arm; the URDF's effort limits and no friction on another arm."""
+    if isinstance(plant, TwoLinkArm):
+        return {"sensor": {}, "actuator": {"torque_limit": np.array(PAPER_TORQUE_LIMIT)}, "delay": {},
+                "disturbance": {k: np.array(v) for k, v in PAPER_FRICTION.items()}}
+    lim = getattr(plant, "torque_limit", None)
+    finite = lim is not None and np.all(np.isfinite(lim))
+    return {"sensor": {}, "actuator": {"torque_limit": np.array(lim, dtype=float)} if finite else {}, "delay": {},
+            "disturbance": {}}
+
+
+def _build_hardware(kp, hw: dict, plant, joints) -> Hardware:
+    base = _paper_base(plant)
+    flat_keys = hardware_flat_keys()
+    parts = {}
+    for role in HARDWARE_ROLES:
+        table = hw.get(role)
+        standard = _STANDARD[role]
+        if table is not None and table["type"] != standard.registered_name:
+            cls = lookup(role, table["type"], where=kp("hardware", role) + ".type")
+            kwargs = {}
+        else:
+            cls, kwargs = standard, dict(base[role])
+        keys = component_keys(cls)
+        given = {f: (joints.sized(kp("hardware", k), hw[k]) if flat_keys[k].kind == "joint" else hw[k])
+                 for k, (r, f) in FLAT_KEYS.items() if r == role and k in hw}
+        if table is not None:
+            path = kp("hardware", role) + "."
+            given.update({k: (joints.sized(path + k, v) if keys[k].kind == "joint" else v)
+                          for k, v in table.items() if k != "type"})
+        kwargs.update(given)
+        parts[role] = _wrap(kp("hardware", role) if table is not None else kp("hardware"), lambda: cls(**kwargs))
+    return _wrap(kp("hardware"), lambda: Hardware(**parts))
+
+
+def _build_closed_loop(kp, s: dict, raw_ctl_keys: set, base_dir: Path | None = None) -> tuple:
     sim, ctl, ref = s["simulation"], s["controller"], s["reference"]
     plant = _build_plant(kp, s, base_dir)
     n = plant.n
     joints = _Joints(kp, s, n, s["plant"]["type"])
-    cfg = _wrap(kp("simulation"), lambda: SimulationConfig(sim["T"], sim["Ts"], sim["substeps"], joints("simulation", "q0", 0.0),
-                                                          joints("simulation", "qd0", 0.0), sim["state_bound"], 1))
+    integrator = lookup("integrator", sim["integrator"], where=kp("simulation", "integrator"))()
+    cfg = _wrap(kp("simulation"), lambda: SimulationConfig(sim["T"], sim["Ts"], sim["substeps"],
+                                                          joints("simulation", "q0", 0.0),
+                                                          joints("simulation", "qd0", 0.0), sim["state_bound"], 1,
+                                                          integrator))
     if s["metrics"]["T"] > cfg.T + 1e-12:
         raise _bad(kp("metrics", "T"), s["metrics"]["T"], f"be <= simulation.T = {cfg.T:g} [s]")
     model = _wrap(kp("controller", "model_payload"), lambda: plant.with_payload(ctl["model_payload"]))
-    controller, forcing, tf, tn = CONTROLLER_TYPES[ctl["type"]][1](kp, ctl, model, joints)
+    controller = _build_controller(kp, ctl, raw_ctl_keys, model, joints)
     q0 = cfg.q0
     if ref["type"] == "step":
         q_d = q0 + joints("reference", "delta") if ref.get("q_d") is None else joints("reference", "q_d")
-        reference = _wrap(kp("reference"), lambda: StepReference(tuple(q_d)))
+        reference = _wrap(kp("reference"), lambda: StepReference(tuple(np.broadcast_to(q_d, (n,)))))
     else:
         if not isinstance(plant, TwoLinkArm):
             raise _bad(kp("reference", "type"), "circle", "be 'step' for this plant: the circular tip path uses the "
@@ -287,89 +273,13 @@ def _build_closed_loop(kp, s: dict, base_dir: Path | None = None) -> tuple:
         qs = q0 if ref.get("q_start") is None else joints("reference", "q_start")
         reference = _wrap(kp("reference"), lambda: CircleReference(
             plant.l1, plant.l2, tuple(ref["center"]), ref["radius"], ref["omega"], ref["elbow"], ref["t_blend"],
-            tuple(qs), ref["workspace_margin"]))
-    hw = s["hardware"]
-    urdf_limit = getattr(plant, "torque_limit", None)
-    limit = None if hw["torque_limit"] is None else joints("hardware", "torque_limit", urdf_limit)
-    hardware = _wrap(kp("hardware"), lambda: Hardware(
-        hw["counts_per_rev"], hw["velocity"], hw["tach_clock_hz"], hw["tach_timeout"], hw["dac_bits"], limit,
-        joints("hardware", "coulomb", 0.0), joints("hardware", "viscous", 0.0), hw["friction_velocity"],
-        hw["delay_periods"], n))
+            tuple(np.broadcast_to(qs, (n,))), ref["workspace_margin"]))
+    hardware = _build_hardware(kp, s["hardware"], plant, joints)
+    timed = ctl["type"] == "gsmc" and controller.forcing == "time_varying"
+    forcing = controller.forcing if ctl["type"] == "gsmc" else None
+    tf = _scalar_or_list(controller.tf) if timed else None
+    tn = _scalar_or_list(controller.tn) if timed else None
     return plant, controller, reference, hardware, cfg, forcing, tf, tn
-
-
-# --------------------------------------------------------------------------- controller types (issue 7)
-# type -> (its keys, builder). A builder takes (kp, the validated [controller] table, the model, the
-# per-joint resolver of the case) and returns (controller, forcing label, tf, tn); tf and tn are None for
-# laws without a terminal time.
-def _check_P(kp, ctl, model, default) -> None:
-    names = model.parameter_names
-    P = ctl["P"]
-    if P is default and not set(P) <= set(names):
-        raise _Err(f"{kp('controller', 'P')} must be given for this plant: its default {_show(P)} names parameters of "
-                   f"the two-link arm; this plant's are {', '.join(names)}")
-    for name in P:
-        if name not in names:
-            raise _Err(f"{kp('controller', 'P')}.{name} is not a parameter of the model; allowed: {', '.join(names)}")
-
-
-def _build_gsmc(kp, ctl, model, joints):
-    tf = joints("controller", "tf")
-    tn = tf * ctl["tn_ratio"] if ctl["tn"] is None else joints("controller", "tn")
-    if ctl["forcing"] == "time_varying" and np.any(tn >= tf):
-        raise _bad(kp("controller", "tn", "tf", "tn_ratio"), _scalar_or_list(tn), f"satisfy 0 < tn < tf (controller.tf = {_show(_scalar_or_list(tf))}) [s]")
-    P = ctl["P"]
-    _check_P(kp, ctl, model, SCHEMA["controller"]["P"].default)
-    K, D, c, phi = (joints("controller", k) for k in ("K", "D", "c", "phi"))
-    controller = _wrap(kp("controller"), lambda: SlidingModeController(
-        model, ctl["forcing"], c=c, K=K, D=D, P=dict(P), phi=phi, tf=tf, tn=tn, switching=ctl["switching"]))
-    timed = ctl["forcing"] == "time_varying"
-    return (controller, ctl["forcing"], _scalar_or_list(tf) if timed else None,
-            _scalar_or_list(tn) if timed else None)
-
-
-def _law_joint(kp, joints, ctl, name: str, key: Key) -> np.ndarray:
-    """A per-joint key of a law as shape (n,), checked against the plant's joint count (as _Joints)."""
-    v, n = ctl[name], joints.n
-    if v is key.default and isinstance(v, list) and len(v) != n:
-        raise _Err(f"{kp('controller', name)} must be given for this plant: its default {_show(v)} is for the "
-                   f"two-link arm, the plant ({joints.plant_type}) has {n} joints")
-    a = np.asarray(v, dtype=float)
-    if a.ndim == 1 and a.size != n:
-        raise _bad(kp("controller", name), v, f"be a number or a list of {n} numbers, one per joint of the plant "
-                   f"({joints.plant_type}, {n} joints)")
-    return np.broadcast_to(a, (n,)).copy()
-
-
-def _law_builder(cls, ctype: str, odd: bool = False):
-    """Builder for a law whose constructor takes the model and its schema keys by name."""
-    def build(kp, ctl, model, joints):
-        keys = CONTROLLER_KEYS[ctype]
-        if "P" in keys:
-            _check_P(kp, ctl, model, keys["P"].default)
-        if odd:  # p, q odd with the ratio the law needs: checked first so the path names p and q
-            # (with the case's D: the class default is the two-link arm's, wrong for another plant)
-            _wrap(kp("controller", "p", "q"), lambda: cls(model, p=ctl["p"], q=ctl["q"],
-                                                          D=_law_joint(kp, joints, ctl, "D", keys["D"]),
-                                                          P=dict(ctl["P"])))
-        kwargs = {name: (_law_joint(kp, joints, ctl, name, key) if key.kind == "joint"
-                         else dict(ctl[name]) if key.kind == "table" else ctl[name]) for name, key in keys.items()}
-        return _wrap(kp("controller"), lambda: cls(model, **kwargs)), ctype, None, None
-    return build
-
-
-CONTROLLER_TYPES = {
-    "gsmc": (CONTROLLER_KEYS["gsmc"], _build_gsmc),
-    "smc": (CONTROLLER_KEYS["smc"], _law_builder(ConventionalSMC, "smc")),
-    "terminal": (CONTROLLER_KEYS["terminal"], _law_builder(TerminalSMC, "terminal", odd=True)),
-    "nonsingular_terminal": (CONTROLLER_KEYS["nonsingular_terminal"],
-                             _law_builder(NonsingularTerminalSMC, "nonsingular_terminal", odd=True)),
-    "fast_terminal": (CONTROLLER_KEYS["fast_terminal"], _law_builder(FastTerminalSMC, "fast_terminal")),
-    "super_twisting": (CONTROLLER_KEYS["super_twisting"], _law_builder(SuperTwistingSMC, "super_twisting")),
-    "computed_torque": (CONTROLLER_KEYS["computed_torque"], _law_builder(ComputedTorque, "computed_torque")),
-    "pd_gravity": (CONTROLLER_KEYS["pd_gravity"], _law_builder(PDGravity, "pd_gravity")),
-}
-# --------------------------------------------------------------------------- end of controller types
 
 
 def _build_ideal(kp, s: dict):
@@ -398,40 +308,102 @@ def _key_path(p: str, override: dict):
     return kp
 
 
+def _controller_raw(where: str, raw: dict) -> dict:
+    if not isinstance(raw, dict):
+        raise _bad(where.rstrip("."), raw, "be a table")
+    return raw
+
+
 def _one(where: str, sec: str, raw: dict) -> dict:
     """Validate one section (``where`` is its path prefix, e.g. ``"cases[1].reference."``)."""
-    if sec == "controller":  # issue 7: the keys depend on controller.type
+    if sec == "controller":
+        raw = _controller_raw(where, raw)
         ctype = raw.get("type", "gsmc")
-        if ctype not in CONTROLLER_TYPES:
-            raise _bad(where + "type", ctype, CONTROLLER_TYPE_KEY.allowed())
-        return _section(where, controller_schema(ctype), raw)
+        cls = lookup("controller", ctype, where=where + "type")
+        return check_section(where, controller_section(ctype if isinstance(ctype, str) else "", cls), raw)
     if sec == "plant":
-        ptype = raw.get("type", "two_link")
-        return _section(where, SCHEMA[sec], raw, _URDF_KEYS if ptype == "urdf" else _TWO_LINK_KEYS)
+        if not isinstance(raw, dict):
+            raise _bad(where.rstrip("."), raw, "be a table")
+        cls = lookup("plant", raw.get("type", "two_link"), where=where + "type")
+        return check_section(where, _plant_schema(cls), raw)
+    if sec == "hardware":
+        return _hardware_section(where, raw)
+    if sec == "simulation":
+        out = check_section(where, SCHEMA[sec], raw)
+        lookup("integrator", out["integrator"], where=where + "integrator")
+        return out
     if sec != "reference":
-        return _section(where, SCHEMA[sec], raw)
-    rtype = raw.get("type", "step")
-    out = _section(where, SCHEMA[sec], raw, _CIRCLE_KEYS if rtype == "circle" else _STEP_KEYS)
+        return check_section(where, SCHEMA[sec], raw)
+    rtype = raw.get("type", "step") if isinstance(raw, dict) else None
+    out = check_section(where, SCHEMA[sec], raw, REFERENCE_KEYS.get(rtype, REFERENCE_KEYS["step"]) | {"type"})
     if rtype == "step" and raw.get("q_d") is not None and "delta" in raw:
         raise _Err(f"{where}q_d and {where}delta are both given; give one of them")
     return out
 
 
-def _sections(p: str, kind: str, base_raw: dict, override: dict) -> dict:
-    """Validate the shared sections merged with a case's overrides (key by key)."""
-    names = _CLOSED_SECTIONS if kind == "closed_loop" else _IDEAL_SECTIONS
+def _hardware_section(where: str, raw) -> dict:
+    """[hardware]: flat keys (of the standard components) and [hardware.<role>] tables."""
+    if not isinstance(raw, dict):
+        raise _bad(where.rstrip("."), raw, "be a table")
+    flat_schema = hardware_flat_keys()
+    allowed = set(flat_schema) | set(HARDWARE_ROLES)
+    for name in raw:
+        if name not in allowed:
+            raise _Err(f"{where}{name} is not a known key; allowed here: {', '.join(sorted(allowed))}")
+    out = check_section(where, flat_schema, {k: v for k, v in raw.items() if k in flat_schema}, fill=False)
+    for role in HARDWARE_ROLES:
+        if role not in raw:
+            continue
+        table = raw[role]
+        if not isinstance(table, dict):
+            raise _bad(where + role, table, f"be a table ([hardware.{role}] with type = ...)")
+        mixed = sorted(k for k in out if FLAT_KEYS[k][0] == role)
+        if mixed:
+            raise _Err(f"{where}{role} and {where}{mixed[0]} are both given: set the {role} in one place (the flat "
+                       f"key {mixed[0]} is [hardware.{role}] {FLAT_KEYS[mixed[0]][1]})")
+        ctype = table.get("type", _STANDARD[role].registered_name)
+        cls = lookup(role, ctype, where=f"{where}{role}.type")
+        given = check_section(f"{where}{role}.", component_section(role, cls.registered_name), table, fill=False)
+        out[role] = {**given, "type": cls.registered_name}
+    return out
+
+
+def _merge(sec: str, base: dict, override: dict) -> dict:
+    """A case's override of one section, key by key; a table of another component type
+    (``controller``, ``hardware.<role>``) replaces the shared one."""
+    out = dict(base)
+    if sec == "controller" and "type" in override and override["type"] != base.get("type", "gsmc"):
+        out = {k: v for k, v in base.items() if k in SCHEMA["controller"]}  # keep the common keys only
+    if sec == "hardware":
+        for role in HARDWARE_ROLES:
+            if role in override and isinstance(override[role], dict) and isinstance(base.get(role), dict):
+                b = base[role]
+                o = override[role]
+                same = o.get("type", b.get("type")) == b.get("type")
+                out[role] = {**b, **o} if same else dict(o)
+                override = {k: v for k, v in override.items() if k != role}
+    out.update(override)
+    return out
+
+
+def _sections(p: str, kind: str, base_raw: dict, override: dict) -> tuple[dict, set]:
+    """Validate the shared sections merged with a case's overrides; also the keys of [controller]
+    the file gives (explicitly, shared or in the case)."""
     out = {}
-    for sec in names:
-        raw = dict(base_raw.get(sec, {}))
+    ctl_keys: set = set()
+    for sec in SECTIONS[kind]:
+        raw = dict(base_raw.get(sec, {})) if isinstance(base_raw.get(sec, {}), dict) else base_raw.get(sec)
         if sec in override:
             _one(sec + ".", sec, raw)  # an error in the shared section names the shared key
             if not isinstance(override[sec], dict):
                 raise _bad(f"{p}{sec}", override[sec], "be a table")
-            raw.update(override[sec])
+            raw = _merge(sec, raw, override[sec])
+        if sec == "controller" and isinstance(raw, dict):
+            ctl_keys = set(raw)
         out[sec] = _one((p if sec in override else "") + sec + ".", sec, raw)
     if kind == "ideal" and out["metrics"]["T"] > out["ideal"]["T"] + 1e-12:
         raise _bad("metrics.T", out["metrics"]["T"], f"be <= ideal.T = {out['ideal']['T']:g} [s]")
-    return out
+    return out, ctl_keys
 
 
 def _claim_text(ctype: str, prm: dict) -> str:
@@ -474,9 +446,12 @@ def parse_scenario(data: dict, source: str = "<dict>", base_dir: str | Path | No
     ValueError
         ``"{source}: {key path} = {value} is invalid: must ..."`` for the first bad key.
     """
+    bd = None if base_dir is None else Path(base_dir)
     try:
-        return _parse(data, None if base_dir is None else Path(base_dir))
+        return dataclasses.replace(_parse(data, bd), source=source, base_dir=bd)
     except _Err as exc:
+        raise ValueError(f"{source}: {exc}") from None
+    except ValueError as exc:  # a registry lookup (controller.type, ...) names its own key
         raise ValueError(f"{source}: {exc}") from None
 
 
@@ -485,8 +460,8 @@ def _parse(data: dict, base_dir: Path | None) -> Scenario:
         raise _Err(f"the document must be a table, got {type(data).__name__}")
     kind = data.get("kind", "closed_loop")
     top = {k: v for k, v in data.items() if k in SCHEMA[""]}
-    top = _section("", SCHEMA[""], top)
-    sections = _CLOSED_SECTIONS if kind == "closed_loop" else _IDEAL_SECTIONS
+    top = check_section("", SCHEMA[""], top)
+    sections = SECTIONS.get(kind, SECTIONS["closed_loop"])
     allowed = set(SCHEMA[""]) | set(sections) | {"cases", "claims"} | ({"compare"} if kind == "closed_loop" else set())
     # ("compare": the tuning table of a comparison of laws, validated by tvsmc.compare)
     for name in data:
@@ -503,34 +478,35 @@ def _parse(data: dict, base_dir: Path | None) -> Scenario:
     cases, labels = [], set()
     for i, rc in enumerate(raw_cases):
         p = f"cases[{i}]."
-        ovr = _CASE_OVERRIDES[kind]
+        ovr = CASE_OVERRIDES[kind]
         for name in rc:
             if name != "label" and name not in ovr:
                 raise _Err(f"{p}{name} is not a known key; allowed in a case: label, {', '.join(ovr)}")
-        label = _value(p + "label", _CASES_KEY, rc.get("label")) if "label" in rc else None
+        label = check_value(p + "label", CASE_LABEL, rc.get("label")) if "label" in rc else None
         if label is None:
             raise _Err(f"{p}label is required: must be a string")
         if label in labels:
             raise _bad(p + "label", label, "be unique within the scenario")
         labels.add(label)
-        s = _sections(p, kind, data, rc)
+        s, ctl_keys = _sections(p, kind, data, rc)
         kp = _key_path(p, rc)
         if kind == "closed_loop":
-            plant, ctl, ref, hw, cfg, forcing, tf, tn = _build_closed_loop(kp, s, base_dir)
+            plant, ctl, ref, hw, cfg, forcing, tf, tn = _build_closed_loop(kp, s, ctl_keys, base_dir)
             ex = _wrap(p.rstrip("."), lambda: Experiment(plant, ctl, ref, hw, cfg, None, label))
-            cases.append(CaseSpec(label, s, ex, None, forcing, tf, tn, getattr(plant, "payload", None)))
+            cases.append(CaseSpec(label, s, ex, None, s["controller"]["type"], forcing, tf, tn,
+                                  getattr(plant, "payload", None)))
         else:
             fn, tf, tn = _build_ideal(kp, s)
-            cases.append(CaseSpec(label, s, None, fn, s["ideal"]["forcing"], tf, tn, None))
+            cases.append(CaseSpec(label, s, None, fn, "ideal", s["ideal"]["forcing"], tf, tn, None))
     raw_claims = data.get("claims", [])
     if not isinstance(raw_claims, list) or not all(isinstance(c, dict) for c in raw_claims):
         raise _bad("claims", raw_claims, "be an array of tables ([[claims]])")
     claims = []
     for i, rc in enumerate(raw_claims):
         p = f"claims[{i}]."
-        common = _section(p, _CLAIM_COMMON, {k: v for k, v in rc.items() if k in _CLAIM_COMMON})
+        common = check_section(p, CLAIM_COMMON, {k: v for k, v in rc.items() if k in CLAIM_COMMON})
         ctype = common["type"]
-        prm = _section(p, CLAIM_SCHEMA[ctype], {k: v for k, v in rc.items() if k not in _CLAIM_COMMON})
+        prm = check_section(p, CLAIM_SCHEMA[ctype], {k: v for k, v in rc.items() if k not in CLAIM_COMMON})
         for name in ("case", "baseline", "reference", "cases"):
             for lab in ([prm[name]] if isinstance(prm.get(name), str) else prm.get(name, [])):
                 if lab not in labels:
@@ -546,7 +522,7 @@ def _parse(data: dict, base_dir: Path | None) -> Scenario:
                 phi = np.asarray(next(c for c in cases if c.label == lab).settings["controller"]["phi"])
                 if np.any(phi <= 0):
                     raise _bad(p + "cases", prm["cases"], f"name cases with controller.phi > 0 (case {lab!r} has "
-                               f"phi = {_show(phi.tolist())}; the claim measures max |sigma| / phi)")
+                               f"phi = {show(phi.tolist())}; the claim measures max |sigma| / phi)")
         if ctype == "contour_error":
             for lab in prm["cases"]:
                 if not isinstance(next(c for c in cases if c.label == lab).experiment.reference, CircleReference):
@@ -555,15 +531,21 @@ def _parse(data: dict, base_dir: Path | None) -> Scenario:
     return Scenario(top["name"], top["title"], top["description"], kind, tuple(cases), tuple(claims), "")
 
 
-def load_scenario(path_or_text: str | Path, source: str | None = None) -> Scenario:
-    """Load a scenario from a TOML file (a path) or from TOML text (a str containing a newline).
+def read_scenario_file(path_or_text: str | Path, source: str | None = None) -> tuple[dict, str, Path | None]:
+    """Read a scenario's TOML: (document, source for messages, folder of the file or None).
+
+    The one reader of scenario files: :func:`load_scenario`, ``tvsmc compare``, ``sweep``
+    and ``tune`` use it, so relative paths resolve against the file's folder everywhere.
+    ``path_or_text`` is a path, or TOML text (a str containing a newline).
 
     Raises
     ------
     ValueError
-        A missing file, invalid TOML or an invalid value, naming the key path.
+        A missing or unreadable file, not UTF-8, or invalid TOML, naming the file.
     """
     base_dir = None
+    if path_or_text is None or not isinstance(path_or_text, (str, Path)):
+        raise TypeError(f"scenario = {path_or_text!r} is invalid: must be a path or TOML text")
     if isinstance(path_or_text, str) and "\n" in path_or_text:
         text, src = path_or_text, source or "<text>"
     else:
@@ -580,5 +562,16 @@ def load_scenario(path_or_text: str | Path, source: str | None = None) -> Scenar
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{src}: invalid TOML: {exc}") from None
-    return dataclasses.replace(parse_scenario(data, src, base_dir), source=src)
+    return data, src, base_dir
 
+
+def load_scenario(path_or_text: str | Path, source: str | None = None) -> Scenario:
+    """Load a scenario from a TOML file (a path) or from TOML text (a str containing a newline).
+
+    Raises
+    ------
+    ValueError
+        A missing file, invalid TOML or an invalid value, naming the key path.
+    """
+    data, src, base_dir = read_scenario_file(path_or_text, source)
+    return parse_scenario(data, src, base_dir)

@@ -1,9 +1,15 @@
-"""Hardware models of the sampled-data loop: sensors, actuator, delay, disturbances.
+"""Hardware components of the sampled-data loop: sensors, actuator, delay, disturbances.
 
-:class:`Hardware` is the settings object; one file per model (see :mod:`tvsmc.hardware.base`
-for the roles a new model can fill).
+:class:`Hardware` composes one component per role; each component is a registered class in its
+own file (see :mod:`tvsmc.hardware.base` for the roles and their contracts).
 """
 
-from .config import VELOCITY_MODES, Hardware
+from .base import Actuator, Delay, Disturbance, Sensor
+from .config import FLAT_KEYS, VELOCITY_MODES, Hardware
+from .dac import TorqueDac
+from .delay import PeriodDelay
+from .friction import Friction
+from .sensor import EncoderSensor
 
-__all__ = ["Hardware", "VELOCITY_MODES"]
+__all__ = ["Hardware", "Sensor", "Actuator", "Delay", "Disturbance", "EncoderSensor", "TorqueDac", "PeriodDelay",
+           "Friction", "VELOCITY_MODES", "FLAT_KEYS"]

@@ -1,126 +1,165 @@
-"""The hardware of the experiment as one settings object: sensors, actuator, delay, friction.
+"""The hardware of an experiment as a composition of components: sensor, actuator, delay, disturbance.
 
 The paper's arm (spec section 5) runs a 12.2 kHz loop on a DSP with 8192-count encoders, a
 digital tachometer that times encoder pulses, a 12-bit DAC and current-regulated amplifiers.
-:class:`Hardware` holds and validates the settings; :meth:`Hardware.compiled` gives the
-compiled models of the loop's hardware roles, each documented in its own file:
-:mod:`~tvsmc.hardware.encoder`, :mod:`~tvsmc.hardware.tachometer` and
-:mod:`~tvsmc.hardware.sensor` (measurement), :mod:`~tvsmc.hardware.dac` (limits and DAC),
-:mod:`~tvsmc.hardware.delay` (computation delay), :mod:`~tvsmc.hardware.friction` (part of d).
+:class:`Hardware` holds one component per role, each a registered class of its own file
+(:mod:`~tvsmc.hardware.sensor` encoders and rate sources, :mod:`~tvsmc.hardware.dac` limits and
+DAC, :mod:`~tvsmc.hardware.delay` computation delay, :mod:`~tvsmc.hardware.friction`, part of
+d); :meth:`Hardware.paper` and :meth:`Hardware.ideal` build the two standard sets. A new
+sensor (e.g. a velocity estimator) is a new component passed as ``sensor=...``.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .._params import params_eq, params_hash
-from .._validation import as_float_array, per_joint, require, require_int
-from .dac import LimitDacModel
-from .delay import PeriodDelayModel
-from .friction import FrictionModel
-from .sensor import VELOCITY_MODES, JointSensorModel
+from .base import Actuator, Delay, Disturbance, Sensor
+from .dac import TorqueDac
+from .delay import MAX_DELAY_PERIODS, PeriodDelay
+from .friction import Friction
+from .sensor import VELOCITY_MODES, EncoderSensor
 
-__all__ = ["Hardware", "VELOCITY_MODES", "MAX_DELAY_PERIODS"]
+__all__ = ["Hardware", "VELOCITY_MODES", "MAX_DELAY_PERIODS", "PAPER_TORQUE_LIMIT", "PAPER_FRICTION", "FLAT_KEYS", "STANDARD_COMPONENTS"]
 
-MAX_DELAY_PERIODS = 100_000  # about 8 s at the paper's 12.2 kHz: the delay line is allocated per run
+#: Peak torques of the paper's 400 W and 100 W motors [N m]: an **assumption** of spec section 5.
+PAPER_TORQUE_LIMIT = (3.82, 0.955)
+#: Friction of the paper's arm (Coulomb [N m], viscous [N m s/rad]), within the paper's D.
+PAPER_FRICTION = {"coulomb": (0.03, 0.006), "viscous": (0.01, 0.002)}
+
+#: The flat settings of earlier versions -> (role, field of that role's standard component).
+FLAT_KEYS = {"counts_per_rev": ("sensor", "counts_per_rev"), "velocity": ("sensor", "velocity"),
+             "tach_clock_hz": ("sensor", "tach_clock_hz"), "tach_timeout": ("sensor", "tach_timeout"),
+             "torque_limit": ("actuator", "torque_limit"), "dac_bits": ("actuator", "dac_bits"),
+             "delay_periods": ("delay", "periods"), "coulomb": ("disturbance", "coulomb"),
+             "viscous": ("disturbance", "viscous"), "friction_velocity": ("disturbance", "friction_velocity")}
+#: The standard component of each role (what the flat settings configure).
+STANDARD_COMPONENTS = {"sensor": EncoderSensor, "actuator": TorqueDac, "delay": PeriodDelay, "disturbance": Friction}
+_BASES = {"sensor": Sensor, "actuator": Actuator, "delay": Delay, "disturbance": Disturbance}
 
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Hardware:
-    """Measurement, actuation and friction settings of the simulated experiment.
+    """Measurement, actuation, delay and disturbance of the simulated experiment.
 
     Parameters
     ----------
-    counts_per_rev : int or None
-        Encoder counts per revolution after quadrature (default 8192: 2048-line encoders);
-        ``None`` measures angles exactly.
-    velocity : {"tachometer", "difference", "ideal"}
-        How joint rates are measured (see module notes).
-    tach_clock_hz : float
-        Clock of the pulse timer [Hz] (default 10 MHz, at least 100 kHz); 0 times edges exactly.
-    tach_timeout : float
-        Time without an edge after which the tachometer reports 0 [s] (default 0.02 s).
-    dac_bits : int or None
-        DAC resolution (default 12); ``None`` applies the command unquantised.
-    torque_limit : ndarray, shape (n,) or None
-        Per-joint peak torques [N m] (default (3.82, 0.955), an **assumption** of spec
-        section 5 for the 400 W and 100 W motors); ``None`` disables the limits and the DAC
-        (which spans +-torque_limit), whatever ``dac_bits`` says.
-    coulomb : ndarray, shape (n,)
-        Coulomb friction levels Fc [N m] (default (0.03, 0.006), within the paper's D).
-    viscous : ndarray, shape (n,)
-        Viscous friction coefficients Fv [N m s/rad] (default (0.01, 0.002)).
-    friction_velocity : float
-        Smoothing velocity v_s of the Coulomb term [rad/s] (default 0.01).
-    delay_periods : int
-        Computation delay: the torque computed from the samples at t_k is applied from
-        t_{k + delay_periods} on (default 0, the paper's scenarios; 1 models a DSP that
-        computes during the period). See :mod:`tvsmc.hardware.delay`.
-    n : int
-        Number of joints (default 2).
+    sensor : Sensor
+        Default: 8192-count encoders with the pulse-timing tachometer (:class:`EncoderSensor`).
+    actuator : Actuator
+        Default: no torque limits, so no DAC (:class:`TorqueDac`).
+    delay : Delay
+        Default: none (:class:`PeriodDelay` of 0 periods).
+    disturbance : Disturbance
+        Default: no friction (:class:`Friction` of 0).
+
+    The defaults fit any arm; :meth:`paper` is the paper's two-link hardware (limits and
+    friction of its motors), :meth:`ideal` exact measurement and actuation.
+
+    Examples
+    --------
+    >>> from tvsmc.hardware.sensor import EncoderSensor
+    >>> hw = Hardware.paper(sensor=EncoderSensor(4096, "difference"))
+    >>> hw.torque_limit.tolist(), hw.sensor.counts_per_rev
+    ([3.82, 0.955], 4096)
     """
 
-    counts_per_rev: int | None = 8192
-    velocity: str = "tachometer"
-    tach_clock_hz: float = 10e6
-    tach_timeout: float = 0.02
-    dac_bits: int | None = 12
-    torque_limit: np.ndarray | None = field(default_factory=lambda: np.array([3.82, 0.955]))
-    coulomb: np.ndarray = field(default_factory=lambda: np.array([0.03, 0.006]))
-    viscous: np.ndarray = field(default_factory=lambda: np.array([0.01, 0.002]))
-    friction_velocity: float = 0.01
-    delay_periods: int = 0
-    n: int = 2
+    sensor: Sensor = field(default_factory=EncoderSensor)
+    actuator: Actuator = field(default_factory=TorqueDac)
+    delay: Delay = field(default_factory=PeriodDelay)
+    disturbance: Disturbance = field(default_factory=Friction)
 
     def __post_init__(self) -> None:
-        o = "Hardware"
-        n = self.n
-        require_int(o, "n", n)
-        require_int(o, "counts_per_rev", self.counts_per_rev, or_none=True)
-        if self.velocity not in VELOCITY_MODES:
-            raise ValueError(f"{o}: velocity = {self.velocity!r} is invalid: must be one of {sorted(VELOCITY_MODES)}")
-        if self.velocity != "ideal" and self.counts_per_rev is None:
-            raise ValueError(f"{o}: velocity = {self.velocity!r} needs an encoder: set counts_per_rev or use velocity = 'ideal'")
-        for name in ("tach_clock_hz", "tach_timeout", "friction_velocity"):
-            val = float(as_float_array(o, name, getattr(self, name)))
-            if name == "tach_clock_hz":
-                require((val == 0) | (val >= 1e5), o, name, val,
-                        "be 0 (exact timing) or >= 1e5 Hz (the timer must resolve encoder pulses well within a period)")
-            else:
-                require(val > 0, o, name, val, "be > 0")
-            object.__setattr__(self, name, val)
-        require_int(o, "dac_bits", self.dac_bits, 2, 32, or_none=True)
-        require_int(o, "delay_periods", self.delay_periods, 0, MAX_DELAY_PERIODS)
-        if self.torque_limit is None:
-            object.__setattr__(self, "dac_bits", None)  # the DAC spans +-torque_limit: no limits, no DAC
-        if self.torque_limit is not None:
-            object.__setattr__(self, "torque_limit", per_joint(o, "torque_limit", self.torque_limit, n, lambda a: a > 0, "be > 0 [N m]"))
-        object.__setattr__(self, "coulomb", per_joint(o, "coulomb", self.coulomb, n, lambda a: a >= 0, "be >= 0 [N m]"))
-        object.__setattr__(self, "viscous", per_joint(o, "viscous", self.viscous, n, lambda a: a >= 0, "be >= 0 [N m s/rad]"))
+        for role, base in _BASES.items():
+            v = getattr(self, role)
+            if not isinstance(v, base):
+                raise ValueError(f"Hardware: {role} = {v!r} is invalid: must be a tvsmc.hardware {base.__name__} "
+                                 f"component (e.g. {STANDARD_COMPONENTS[role].__name__}())")
+        ns = {c.n for c in self.components() if c.n is not None}
+        if len(ns) > 1:
+            raise ValueError("Hardware: the components' per-joint arrays disagree on the number of joints: "
+                             + ", ".join(f"{r} n = {getattr(self, r).n}" for r in _BASES if getattr(self, r).n))
 
     @classmethod
-    def ideal(cls, n: int = 2) -> "Hardware":
-        """Exact measurements, no DAC, no torque limits and no friction."""
-        return cls(counts_per_rev=None, velocity="ideal", dac_bits=None, torque_limit=None,
-                   coulomb=np.zeros(n), viscous=np.zeros(n), n=n)
+    def paper(cls, **settings) -> "Hardware":
+        """The paper's hardware (spec section 5), with flat settings or components overriding it.
 
-    def compiled(self) -> tuple:
-        """The compiled hardware models: (sensor, actuator, delay, disturbance)."""
-        delta = 0.0 if self.counts_per_rev is None else 2.0 * math.pi / self.counts_per_rev
-        clock = 0.0 if self.tach_clock_hz == 0 else 1.0 / self.tach_clock_hz
-        dac = 0.0 if self.dac_bits is None else 1.0 / 2.0 ** (self.dac_bits - 1)
-        lim = np.full(self.n, np.inf) if self.torque_limit is None else self.torque_limit
-        return (JointSensorModel(delta, VELOCITY_MODES[self.velocity], clock, self.tach_timeout),
-                LimitDacModel(self.torque_limit is not None, lim, dac),
-                PeriodDelayModel(self.delay_periods),
-                FrictionModel(self.coulomb, self.viscous, self.friction_velocity))
+        Flat settings (:data:`FLAT_KEYS`: ``counts_per_rev``, ``velocity``, ``tach_clock_hz``,
+        ``tach_timeout``, ``torque_limit``, ``dac_bits``, ``delay_periods``, ``coulomb``,
+        ``viscous``, ``friction_velocity``) set fields of the standard components; a component
+        (``sensor=...``) replaces one.
+        """
+        base = {"sensor": {}, "actuator": {"torque_limit": np.array(PAPER_TORQUE_LIMIT)}, "delay": {},
+                "disturbance": {k: np.array(v) for k, v in PAPER_FRICTION.items()}}
+        return cls._compose(base, settings, "Hardware.paper")
+
+    @classmethod
+    def ideal(cls, n: int | None = None, **settings) -> "Hardware":
+        """Exact measurements, no DAC, no torque limits, no delay and no friction.
+
+        ``n`` is accepted for symmetry with per-joint settings; the ideal components fit any n.
+        """
+        base = {"sensor": {"counts_per_rev": None, "velocity": "ideal"}, "actuator": {}, "delay": {},
+                "disturbance": {}}
+        return cls._compose(base, settings, "Hardware.ideal")
+
+    @classmethod
+    def _compose(cls, base: dict, settings: dict, owner: str) -> "Hardware":
+        parts = {}
+        for name in settings:
+            if name not in FLAT_KEYS and name not in _BASES:
+                raise TypeError(f"{owner}: {name!r} is not a setting; allowed: "
+                                + ", ".join(sorted([*FLAT_KEYS, *_BASES])))
+        for role, kwargs in base.items():
+            if role in settings:
+                flat = [k for k in settings if FLAT_KEYS.get(k, ("",))[0] == role]
+                if flat:
+                    raise TypeError(f"{owner}: give {role} or its settings {flat}, not both")
+                parts[role] = settings[role]
+                continue
+            kw = dict(kwargs)
+            kw.update({FLAT_KEYS[k][1]: v for k, v in settings.items() if FLAT_KEYS.get(k, ("",))[0] == role})
+            try:
+                parts[role] = STANDARD_COMPONENTS[role](**kw)
+            except ValueError as exc:
+                msg = str(exc).split(": ", 1)[-1]   # name the setting the caller gave (delay_periods, not periods)
+                for flat, (r, fname) in FLAT_KEYS.items():
+                    if r == role and flat in settings and msg.startswith(f"{fname} = "):
+                        msg = flat + msg[len(fname):]
+                raise ValueError(f"{owner}: {msg}") from None
+        return cls(**parts)
+
+    def components(self) -> tuple:
+        """(sensor, actuator, delay, disturbance)."""
+        return (self.sensor, self.actuator, self.delay, self.disturbance)
+
+    @property
+    def n(self) -> int | None:
+        """The joint count the components' per-joint arrays fix, or None (any arm)."""
+        ns = [c.n for c in self.components() if c.n is not None]
+        return ns[0] if ns else None
+
+    @property
+    def torque_limit(self) -> np.ndarray | None:
+        """The actuator's per-joint torque limits [N m], or None (no limits)."""
+        lim = getattr(self.actuator, "torque_limit", None)
+        return None if lim is None else np.atleast_1d(np.asarray(lim, dtype=float))
+
+    def compiled(self, n: int) -> tuple:
+        """The compiled models (sensor, actuator, delay, disturbance) for an arm of n joints."""
+        out = []
+        for role in _BASES:
+            try:
+                out.append(getattr(self, role).compiled(n))
+            except ValueError as exc:
+                raise ValueError(f"Hardware.{role}: {exc}") from None
+        return tuple(out)
 
     def to_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return {f.name: getattr(self, f.name).to_dict() for f in dataclasses.fields(self)}
 
     __eq__ = params_eq
     __hash__ = params_hash

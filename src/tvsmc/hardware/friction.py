@@ -7,15 +7,18 @@ viscous friction; evaluated at every integrator stage.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
-from .._jit import OVERLOAD, is_model, jit
-from .base import disturbance_add
+from .._jit import jit
+from .._params import params_eq, params_hash
+from .._registry import param, register
+from .._validation import as_float_array, per_joint, require
+from .base import Disturbance
 
-__all__ = ["FrictionModel"]
+__all__ = ["Friction", "FrictionModel"]
 
 
 class FrictionModel(NamedTuple):
@@ -32,9 +35,47 @@ def _add_friction(fc, fv, vs, qd, tau):
         tau[i] += -(fc[i] * math.tanh(qd[i] / vs) + fv[i] * qd[i])
 
 
-@overload(disturbance_add, **OVERLOAD)
-def _ol_add(model, q, qd, tau):
-    if is_model(model, FrictionModel):
-        def impl(model, q, qd, tau):
-            _add_friction(model.coulomb, model.viscous, model.velocity, qd, tau)
-        return impl
+def _add(model, q, qd, tau):
+    _add_friction(model.coulomb, model.viscous, model.velocity, qd, tau)
+
+
+@register("disturbance", "friction", model=FrictionModel, add=_add)
+@dataclass(frozen=True, slots=True, eq=False)
+class Friction(Disturbance):
+    """Joint friction tau_f = -(Fc tanh(qd / v_s) + Fv qd) (module notes).
+
+    Parameters
+    ----------
+    coulomb : float or ndarray, shape (n,)
+        Coulomb levels Fc [N m], >= 0 (default 0).
+    viscous : float or ndarray, shape (n,)
+        Viscous coefficients Fv [N m s/rad], >= 0 (default 0).
+    friction_velocity : float
+        Smoothing velocity v_s of the Coulomb term [rad/s], > 0 (default 0.01).
+    """
+
+    coulomb: np.ndarray = param(0.0, kind="joint", unit="N m", lo=0,
+                                doc="Coulomb friction levels (part of the disturbance d)")
+    viscous: np.ndarray = param(0.0, kind="joint", unit="N m s/rad", lo=0, doc="viscous friction coefficients")
+    friction_velocity: float = param(0.01, unit="rad/s", lo=0, lo_open=True, doc="smoothing velocity of the Coulomb term")
+
+    def __post_init__(self) -> None:
+        o = "Friction"
+        for name, unit in (("coulomb", "N m"), ("viscous", "N m s/rad")):
+            a = as_float_array(o, name, getattr(self, name))
+            if a.ndim > 1:
+                raise ValueError(f"{o}: {name} must be a number or an array of shape (n,), got shape {a.shape}")
+            require(a >= 0, o, name, a, f"be >= 0 [{unit}]")
+            object.__setattr__(self, name, a.copy() if a.ndim == 1 else float(a))
+        v = float(as_float_array(o, "friction_velocity", self.friction_velocity))
+        require(v > 0, o, "friction_velocity", v, "be > 0 [rad/s]")
+        object.__setattr__(self, "friction_velocity", v)
+
+    def compiled(self, n: int) -> FrictionModel:
+        o = "Friction"
+        return FrictionModel(per_joint(o, "coulomb", self.coulomb, n, lambda a: a >= 0, "be >= 0 [N m]"),
+                             per_joint(o, "viscous", self.viscous, n, lambda a: a >= 0, "be >= 0 [N m s/rad]"),
+                             self.friction_velocity)
+
+    __eq__ = params_eq
+    __hash__ = params_hash

@@ -248,6 +248,26 @@ class RigidTree(Manipulator):
         """p, shape (10 n + 10,): the bodies' parameters, then the payload's (module notes)."""
         return np.concatenate([self.body_parameters.ravel(), self.payload_parameters])
 
+    @classmethod
+    def config_keys(cls) -> dict:
+        """The keys of ``[plant] type = "urdf"`` (the tree itself comes from the file)."""
+        from .._registry import Key
+
+        return {"urdf": Key("str", None, "path of the URDF file (relative to the scenario file's folder)"),
+                "robot": Key("str", None, "a robot shipped by the example-robot-data package instead of a file "
+                             "(e.g. 'ur5', 'panda'); give urdf or robot"),
+                "payload_frame": Key("str", None, "frame of the URDF at which the point payload sits (default: "
+                                     "the last link of the chain)"),
+                "payload": Key("float", 0.0, "true point payload at payload_frame (the plant's; the model's is "
+                               "controller.model_payload)", "kg", lo=0)}
+
+    @classmethod
+    def from_config(cls, values: dict, *, base_dir=None, where: str = "plant") -> "RigidTree":
+        """The tree of a validated ``[plant]`` table (:meth:`config_keys`); see :func:`tvsmc.plants.urdf.from_config`."""
+        from .urdf import from_config
+
+        return from_config(values, base_dir=base_dir, where=where)
+
     def with_payload(self, payload: float, com=None, inertia=None) -> "RigidTree":
         """The same tree with payload mass ``payload`` [kg] (and optionally another centre/inertia)."""
         return dataclasses.replace(self, payload=payload,

@@ -21,7 +21,7 @@ import numpy as np
 
 from .rigid_tree import RigidTree
 
-__all__ = ["from_urdf", "TWO_LINK_URDF"]
+__all__ = ["from_urdf", "from_config", "robot_urdf", "TWO_LINK_URDF"]
 
 #: The paper's two-link arm (spec section 5) as a URDF shipped with the package.
 TWO_LINK_URDF = Path(__file__).resolve().parent / "data" / "two_link.urdf"
@@ -228,3 +228,45 @@ def _tree_from_model(pin, model, path, where, payload_frame, payload, payload_co
                      payload_R=pR, payload_p=pp, payload=payload, payload_com=payload_com,
                      payload_inertia=np.zeros((3, 3)) if payload_inertia is None else payload_inertia,
                      torque_limit=np.array(tau_max), velocity_limit=np.array(qd_max), source=str(path))
+
+
+def robot_urdf(name: str, where: str = "plant.robot") -> Path:
+    """Path of a URDF shipped by the example-robot-data package (``ur5``, ``panda``, ...)."""
+    from importlib import metadata
+
+    try:
+        files = metadata.files("example-robot-data") or []
+    except metadata.PackageNotFoundError:
+        raise ValueError(f"{where} = {name!r} needs the example-robot-data package: pip install example-robot-data") from None
+    urdfs = {Path(str(f)).stem: f for f in files if str(f).endswith(".urdf")}
+    preferred = {"ur5": "ur5_robot", "ur3": "ur3_robot", "ur10": "ur10_robot", "panda": "panda"}
+    stem = preferred.get(name, name)
+    if stem not in urdfs:
+        arms = sorted(k for k in urdfs if k in preferred.values() or k.startswith(("ur", "panda", "kinova", "z1")))
+        raise ValueError(f"{where} = {name!r} is invalid: must name a URDF of example-robot-data, e.g. "
+                         f"{', '.join(arms[:12])}")
+    return Path(urdfs[stem].locate())
+
+
+def from_config(values: dict, *, base_dir=None, where: str = "plant") -> RigidTree:
+    """The tree of a validated ``[plant] type = "urdf"`` table: ``urdf`` (relative to ``base_dir``,
+    the scenario file's folder) or ``robot``, ``payload_frame``, ``payload``."""
+    urdf, robot = values.get("urdf"), values.get("robot")
+    if (urdf is None) == (robot is None):
+        raise ValueError(f"{where}.urdf, {where}.robot: give exactly one of {where}.urdf (a file) and {where}.robot "
+                         "(a robot of example-robot-data) for plant.type = 'urdf'")
+    if urdf is not None:
+        path = Path(urdf)
+        if not path.is_absolute() and base_dir is not None:
+            path = Path(base_dir) / path
+        if not path.is_file():
+            raise ValueError(f"{where}.urdf = {urdf!r} is invalid: must name an existing URDF file (looked for {path})")
+    else:
+        path = robot_urdf(robot, f"{where}.robot")
+    kwargs = {"payload": values.get("payload", 0.0)}
+    if values.get("payload_frame") is not None:
+        kwargs["payload_frame"] = values["payload_frame"]
+    try:
+        return from_urdf(path, **kwargs)
+    except ImportError:
+        raise ValueError(f"{where}.type = 'urdf' needs Pinocchio: pip install \"tvsmc[urdf]\"") from None

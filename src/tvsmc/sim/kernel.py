@@ -8,12 +8,12 @@ Each control period k (t_k = k Ts):
 3. delay and actuate: the command reaches the actuator after the computation delay
    (:func:`~tvsmc.hardware.base.delay_push`) and is limited and quantised
    (:func:`~tvsmc.hardware.base.actuator_apply`);
-4. integrate the plant over [t_k, t_k + Ts] with ``substeps`` RK4 sub-steps
-   (:mod:`tvsmc.sim.integrators`), the torque held, the disturbance (friction) at every
+4. integrate the plant over [t_k, t_k + Ts] with ``substeps`` sub-steps of the integrator
+   (:func:`~tvsmc.sim.integrators.integrator_step`; RK4 by default), the torque held, the disturbance (friction) at every
    stage, an external torque held over the period; the sensor sees each sub-step
    (:func:`~tvsmc.hardware.base.sensor_substep`).
 
-The loop knows the roles only: plant, controller, sensor, delay, actuator, disturbance are
+The loop knows the roles only: plant, controller, sensor, delay, actuator, disturbance, integrator are
 compiled models whose implementations are chosen by type (numba ``@overload``), so the cache
 holds one machine-code loop per combination of component types and survives across
 processes. Everything here is nopython and nogil: a batch runs members on several threads.
@@ -30,7 +30,7 @@ from .._jit import jit
 from ..control.base import ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
 from ..hardware.base import actuator_apply, delay_make_data, delay_push, sensor_make_data, sensor_measure, sensor_substep
 from ..plants.base import plant_make_data
-from .integrators import rk4_step
+from .integrators import integrator_step
 
 __all__ = ["run_closed_loop", "Status"]
 
@@ -52,7 +52,7 @@ class Status(enum.StrEnum):
 
 @jit
 def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, plant, ctrl, sensor, delay, actuator,
-                    disturbance, state_bound, record_every, rec_t, rec_q, rec_qd, rec_qm, rec_qdm, rec_ucmd, rec_u,
+                    disturbance, integrator, state_bound, record_every, rec_t, rec_q, rec_qd, rec_qm, rec_qdm, rec_ucmd, rec_u,
                     rec_diag):
     """Run the closed loop for ``ref_q.shape[0]`` control periods.
 
@@ -75,13 +75,13 @@ def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, plan
     sdata = sensor_make_data(sensor, q0)
     ddata = delay_make_data(delay, n)
     return _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pdata, ctrl, cdata, state,
-                    sensor, sdata, delay, ddata, actuator, disturbance, state_bound, record_every, work, diag, rec_t,
+                    sensor, sdata, delay, ddata, actuator, disturbance, integrator, state_bound, record_every, work, diag, rec_t,
                     rec_q, rec_qd, rec_qm, rec_qdm, rec_ucmd, rec_u, rec_diag)
 
 
 @jit(_nrt=False)
 def _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pdata, ctrl, cdata, state, sensor,
-             sdata, delay, ddata, actuator, disturbance, state_bound, record_every, work, diag, rec_t, rec_q, rec_qd,
+             sdata, delay, ddata, actuator, disturbance, integrator, state_bound, record_every, work, diag, rec_t, rec_q, rec_qd,
              rec_qm, rec_qdm, rec_ucmd, rec_u, rec_diag):
     """The time loop (see the module notes).
 
@@ -96,12 +96,13 @@ def _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pd
     qm, qdm, u_cmd, u_del, u, ext, q_prev_sub, w = work[0], work[1], work[2], work[3], work[4], work[5], work[6], work[7:]
     for i in range(n):
         ext[i] = 0.0
+        u[i] = 0.0    # the torque applied before the first period (what the sensor is told at k = 0)
     h = Ts / substeps
     r = 0
     for k in range(N):
         t = k * Ts
         # 1. sense
-        sensor_measure(sensor, sdata, k, t, Ts, q, qd, qm, qdm)
+        sensor_measure(sensor, sdata, k, t, Ts, q, qd, u, qm, qdm)
         # 2. control
         if k == 0:
             ctrl_init(ctrl, cdata, 0.0, qm, qdm, ref_q[0], ref_qd[0], ref_qdd[0], state)
@@ -125,11 +126,11 @@ def _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pd
                 for j in range(n_diag):
                     rec_diag[r, j, i] = diag[j, i]
             r += 1
-        # 4. plant, RK4 with zero-order-hold torque; the state is checked after every sub-step
+        # 4. plant, the integrator with zero-order-hold torque; the state is checked after every sub-step
         for j in range(substeps):
             for i in range(n):
                 q_prev_sub[i] = q[i]
-            rk4_step(plant, pdata, disturbance, q, qd, u, ext, h, w)
+            integrator_step(integrator, plant, pdata, disturbance, q, qd, u, ext, h, w)
             for i in range(n):
                 if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
                     return 3, k, r

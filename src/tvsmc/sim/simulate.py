@@ -17,6 +17,7 @@ from ..control.base import Controller
 from ..hardware import Hardware
 from ..plants.base import Manipulator, check_mass_matrix
 from ..trajectories import Reference
+from .integrators import RK4, Integrator
 from .kernel import Status, run_closed_loop
 from .result import SimulationResult, result_metrics
 
@@ -46,6 +47,8 @@ class SimulationConfig:
         A run whose |q| or |qd| exceeds this stops as diverged (default 1e3).
     record_every : int
         Keep every k-th period in the result (default 1).
+    integrator : Integrator
+        The plant's integrator over each sub-step (default :class:`~tvsmc.sim.integrators.RK4`).
     """
 
     T: float = 1.0
@@ -55,6 +58,7 @@ class SimulationConfig:
     qd0: np.ndarray = field(default_factory=lambda: np.zeros(2))
     state_bound: float = 1e3
     record_every: int = 1
+    integrator: Integrator = field(default_factory=RK4)
 
     def __post_init__(self) -> None:
         o = "SimulationConfig"
@@ -64,6 +68,9 @@ class SimulationConfig:
             object.__setattr__(self, name, val)
         for name in ("substeps", "record_every"):
             require_int(o, name, getattr(self, name))
+        if not isinstance(self.integrator, Integrator):
+            raise ValueError(f"{o}: integrator = {self.integrator!r} is invalid: must be a tvsmc integrator "
+                             "(e.g. tvsmc.sim.integrators.RK4())")
         q0 = as_float_array(o, "q0", self.q0)
         qd0 = as_float_array(o, "qd0", self.qd0)
         if q0.ndim != 1 or qd0.shape != q0.shape:
@@ -79,7 +86,8 @@ class SimulationConfig:
 
     def to_dict(self) -> dict:
         return {"T": self.T, "Ts": self.Ts, "substeps": self.substeps, "q0": self.q0, "qd0": self.qd0,
-                "state_bound": self.state_bound, "record_every": self.record_every}
+                "state_bound": self.state_bound, "record_every": self.record_every,
+                "integrator": self.integrator.to_dict()}
 
     __eq__ = params_eq
     __hash__ = params_hash
@@ -118,7 +126,7 @@ class Experiment:
     plant: Manipulator
     controller: Controller
     reference: Reference
-    hardware: Hardware = field(default_factory=Hardware)
+    hardware: Hardware = field(default_factory=Hardware.paper)
     config: SimulationConfig = field(default_factory=SimulationConfig)
     external_torque: Callable | None = None
     label: str = ""
@@ -142,7 +150,7 @@ class Experiment:
         n = self.plant.n
         for name, val in (("controller", self.controller.n), ("reference", self.reference.n),
                           ("hardware", self.hardware.n), ("config.q0", self.config.q0.size)):
-            if val != n:
+            if val is not None and val != n:
                 raise ValueError(f"{o}: {name} has {val} joints but the plant has {n}")
 
 
@@ -191,10 +199,10 @@ def _run(ex: Experiment, record_every: int, reuse: bool = False):
     N = q_d.shape[0]
     R = (N + record_every - 1) // record_every
     rec = _records(R, n, len(ex.controller.diag_names), reuse)
-    sensor, actuator, delay, disturbance = ex.hardware.compiled()
+    sensor, actuator, delay, disturbance = ex.hardware.compiled(n)
     code, step, keep = run_closed_loop(cfg.Ts, cfg.substeps, cfg.q0, cfg.qd0, q_d, qd_d, qdd_d, ext,
                                        ex.plant.compiled(), ex.controller.compiled(), sensor, delay, actuator,
-                                       disturbance, cfg.state_bound, record_every, rec["t"], rec["q"], rec["qd"],
+                                       disturbance, cfg.integrator.compiled(), cfg.state_bound, record_every, rec["t"], rec["q"], rec["qd"],
                                        rec["q_meas"], rec["qd_meas"], rec["u_cmd"], rec["u"], rec["diag"])
     status = Status.from_code(code)
     message = "ok" if code == 0 else f"{status} at step {step} (t = {step * cfg.Ts:.6g} s)"
