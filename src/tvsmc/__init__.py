@@ -4,7 +4,8 @@ Implements, and goes beyond, Lu, Chiu and Chen, "Time-varying sliding-mode contr
 finite-time convergence", Electrical Engineering 92 (2010) 257-268.
 """
 
-from .control import (ComputedTorque, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
+from ._registry import param, register
+from .control import (ComputedTorque, Controller, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
                       SlidingModeController, SuperTwistingSMC, TerminalSMC)
 from .forcing import ExponentialForcing, ForcingFunction, TimeVaryingForcing, ZeroForcing
 from .plants import Manipulator, TwoLinkArm
@@ -39,6 +40,9 @@ __all__ = [
     "Experiment",
     "SimulationResult",
     "BatchResult",
+    "Controller",
+    "register",
+    "param",
     "simulate",
     "simulate_batch",
 ]

@@ -231,10 +231,10 @@ def _build_hardware(kp, hw: dict, plant, joints) -> Hardware:
     for role in HARDWARE_ROLES:
         table = hw.get(role)
         standard = _STANDARD[role]
-        if table is not None and table["type"] != standard.registered_name:
+        if table is not None:   # a component table: that class's own defaults, whatever the arm
             cls = lookup(role, table["type"], where=kp("hardware", role) + ".type")
             kwargs = {}
-        else:
+        else:                   # the flat keys: the standard component, from the arm's standard hardware
             cls, kwargs = standard, dict(base[role])
         keys = component_keys(cls)
         given = {f: (joints.sized(kp("hardware", k), hw[k]) if flat_keys[k].kind == "joint" else hw[k])
@@ -357,7 +357,7 @@ def _hardware_section(where: str, raw) -> dict:
         table = raw[role]
         if not isinstance(table, dict):
             raise _bad(where + role, table, f"be a table ([hardware.{role}] with type = ...)")
-        mixed = sorted(k for k in out if FLAT_KEYS[k][0] == role)
+        mixed = sorted(k for k in out if k in FLAT_KEYS and FLAT_KEYS[k][0] == role)
         if mixed:
             raise _Err(f"{where}{role} and {where}{mixed[0]} are both given: set the {role} in one place (the flat "
                        f"key {mixed[0]} is [hardware.{role}] {FLAT_KEYS[mixed[0]][1]})")

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__
+from .._jit import package_stamp
 from .plan import Plan
 from .runner import metric_columns, run_chunk, run_one
 from .spec import canonical_json
@@ -116,9 +117,16 @@ def run_sweep(plan: Plan, out, engine, chunk: int = 64, progress=None, on_change
     try:
         mcols = metric_columns(plan.n_joints)
         schema = arrow_schema(plan.value_types, mcols)
-        if store.manifest() is None:
+        stamp = package_stamp()
+        m = store.manifest()
+        if m is not None and m.get("source_stamp") != stamp:
+            # rows computed by other code would mix silently with this code's: refuse (issue 14, item 9)
+            raise ValueError(f"sweep: --out {out} holds runs computed by other tvsmc sources (source stamp "
+                             f"{str(m.get('source_stamp'))[:12]}..., this installation {stamp[:12]}...): resuming would "
+                             "mix results of two versions of the code; give another --out")
+        if m is None:
             store.write_manifest({"name": plan.name, "definition": plan.definition, "source": plan.source,
-                                  "tvsmc": __version__, "runs": len(plan.runs), "duplicates": plan.duplicates,
+                                  "tvsmc": __version__, "source_stamp": stamp, "runs": len(plan.runs), "duplicates": plan.duplicates,
                                   "params": list(plan.columns), "value_types": plan.value_types,
                                   "metric_columns": mcols, "n_joints": plan.n_joints,
                                   "document": json.loads(canonical_json({**plan.doc, "sweep": plan.spec.raw}))})
