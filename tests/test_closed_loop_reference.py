@@ -109,7 +109,7 @@ def test_tachometer_coarse_clock():
     hw = Hardware.paper(tach_clock_hz=1e5)
     res, ref = compare(tvsmc(), hw, config(qd0=MOVING))
     assert ref.stats["clock_rounded"] > 50
-    exact = reference_run(PLANT, tvsmc(), STEP, replace(hw, tach_clock_hz=0.0), config(qd0=MOVING))
+    exact = reference_run(PLANT, tvsmc(), STEP, replace(hw, sensor=replace(hw.sensor, tach_clock_hz=0.0)), config(qd0=MOVING))
     assert np.max(np.abs(exact.qd_meas - res.qd_meas)) > 1e-3
 
 

@@ -42,9 +42,17 @@ def test_builtins_listed_in_paper_order_and_valid():
         assert scn.name == name and scn.cases and scn.claims and scn.title
 
 
-def test_defaults_are_the_papers_design():
-    """Spec sections 6 and 7: c = 10, K = D = (0.10, 0.02), phi = 1, P m_p = 0.1, model 0.2 kg, tn = tf/2."""
-    case = parse_scenario(minimal()).cases[0]
+def test_generic_defaults_and_the_papers_design_in_the_builtin():
+    """The law's defaults fit any arm (K = 0.1, D = 0, no bounds: issue 14, item 5); the built-in
+    step scenario carries the paper's design, spec sections 6 and 7: c = 10, K = D = (0.10, 0.02),
+    phi = 1, P m_p = 0.1, model 0.2 kg, tn = tf/2."""
+    generic = parse_scenario(minimal()).cases[0].experiment.controller
+    np.testing.assert_array_equal(generic.K, [0.1, 0.1])
+    np.testing.assert_array_equal(generic.D, [0.0, 0.0])
+    assert not np.any(generic.P)
+    from tvsmc.scenarios import load as load_builtin
+
+    case = load_builtin("step").case("TVSMC")
     ctl, ex = case.experiment.controller, case.experiment
     np.testing.assert_array_equal(ctl.c, [10.0, 10.0])
     np.testing.assert_array_equal(ctl.K, [0.10, 0.02])

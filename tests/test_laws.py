@@ -129,8 +129,8 @@ def test_super_twisting_rejects_what_a_linear_law_cannot():
 
 def test_reaching_phase_smc_yes_gsmc_no():
     cfg = SimulationConfig(T=0.6, q0=Q0)
-    smc = simulate(Experiment(TwoLinkArm(payload=0.3), ConventionalSMC(ARM, lam=20.0, K=0.12), STEP, config=cfg))
-    gsmc = simulate(Experiment(TwoLinkArm(payload=0.3), SlidingModeController(ARM, "time_varying"), STEP, config=cfg))
+    smc = simulate(Experiment(TwoLinkArm(payload=0.3), ConventionalSMC(ARM, lam=20.0, K=0.12, D=[0.10, 0.02], P={"m_p": 0.1}), STEP, config=cfg))
+    gsmc = simulate(Experiment(TwoLinkArm(payload=0.3), SlidingModeController.paper(ARM, "time_varying"), STEP, config=cfg))
     np.testing.assert_allclose(smc.s[0], 20.0 * (Q0 - (Q0 + 1.0)), rtol=1e-3)   # s(0) = lam e(0), encoder-rounded
     tr = reaching_time(smc.t, smc.s)
     assert np.all((tr > 0.05) & np.isfinite(tr))

@@ -10,8 +10,9 @@ import pytest
 from tvsmc import (ComputedTorque, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
                    SlidingModeController, SuperTwistingSMC, TerminalSMC)
 from tvsmc.cli import main
-from tvsmc.config_schema import CONTROLLER_KEYS, schema_markdown
-from tvsmc.experiment_config import CONTROLLER_TYPES, parse_scenario
+from tvsmc._registry import component_keys, components
+from tvsmc.config_schema import schema_markdown
+from tvsmc.experiment_config import parse_scenario
 from tvsmc.reproduce import run_scenario
 
 CLASSES = {"gsmc": SlidingModeController, "smc": ConventionalSMC, "terminal": TerminalSMC,
@@ -24,38 +25,44 @@ def _doc(ctl: dict, T: float = 0.01) -> dict:
 
 
 def test_registry_covers_every_law():
-    assert set(CONTROLLER_TYPES) == set(CLASSES) == set(CONTROLLER_KEYS)
+    builtin = {k: c for k, c in components("controller").items() if c.__module__.startswith("tvsmc.")}
+    assert set(CLASSES) <= set(builtin)
+    for ctype, cls in CLASSES.items():
+        assert builtin[ctype] is cls
     md = schema_markdown()
-    for ctype, keys in CONTROLLER_KEYS.items():
-        if ctype != "gsmc":
-            assert f'### [controller] with type = "{ctype}"' in md
-        for name in keys:
+    for ctype, cls in CLASSES.items():
+        assert f'### [controller] with type = "{ctype}"' in md
+        for name in component_keys(cls):
             assert f"`controller.{name}`" in md
+
+
+REQUIRED = {}
 
 
 @pytest.mark.parametrize("ctype", list(CLASSES))
 def test_each_type_builds_its_law_with_the_config_values(ctype):
-    keys = CONTROLLER_KEYS[ctype]
-    scn = parse_scenario(_doc({"type": ctype}))
+    keys = component_keys(CLASSES[ctype])
+    scn = parse_scenario(_doc({"type": ctype, **REQUIRED.get(ctype, {})}))
     ctl = scn.cases[0].experiment.controller
     assert type(ctl) is CLASSES[ctype]
     assert np.isclose(ctl.model.payload, 0.2)
     for name, key in keys.items():   # the schema's defaults reach the law
         if ctype == "gsmc" and name in ("forcing", "tn", "tn_ratio", "switching"):
             continue
-        if key.kind in ("joint", "float", "int"):
+        if key.kind in ("joint", "float", "int") and not key.required and key.default is not None:
             np.testing.assert_allclose(np.broadcast_to(getattr(ctl, name), (2,)),
                                        np.broadcast_to(np.asarray(key.default, dtype=float), (2,)), err_msg=name)
     gain = {"gsmc": ("c", 7.0), "smc": ("lam", 7.0), "terminal": ("beta", 7.0), "nonsingular_terminal": ("eta", 7.0),
             "fast_terminal": ("k1", 7.0), "super_twisting": ("k2", 7.0), "computed_torque": ("Kp", 7.0),
             "pd_gravity": ("Kd", 7.0)}[ctype]
-    ctl = parse_scenario(_doc({"type": ctype, gain[0]: [gain[1], 2 * gain[1]]})).cases[0].experiment.controller
+    ctl = parse_scenario(_doc({"type": ctype, **REQUIRED.get(ctype, {}), gain[0]: [gain[1], 2 * gain[1]]}))
+    ctl = ctl.cases[0].experiment.controller
     assert getattr(ctl, gain[0]).tolist() == [7.0, 14.0]
 
 
 def test_every_law_runs_in_reproduce():
     doc = {"name": "laws", "simulation": {"T": 0.02}, "metrics": {"T": 0.02},
-           "cases": [{"label": t, "controller": {"type": t}} for t in CLASSES]}
+           "cases": [{"label": t, "controller": {"type": t, **REQUIRED.get(t, {})}} for t in CLASSES]}
     out = run_scenario(parse_scenario(doc), workers=1)
     for c in out.cases:
         assert c.status == "ok", c.label

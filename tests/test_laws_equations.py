@@ -79,10 +79,10 @@ def ref_pdg(q, qd, q_d, qd_d, qdd_d, Kp=np.array([2.0, 0.7]), Kd=np.array([0.3, 
 
 
 LAWS = [
-    (ConventionalSMC(ARM, lam=7.0, eta=0.05, phi=0.5), ref_smc),
-    (TerminalSMC(ARM, beta=4.0, p=7, q=5, K=3.0, eta=6.0, phi=0.3, D=0.05), ref_tsmc),
-    (NonsingularTerminalSMC(ARM, beta=8.0, p=7, q=5, K=2.0, eta=30.0, phi=0.02, D=0.05), ref_ntsmc),
-    (FastTerminalSMC(ARM, k1=2.0, k2=0.2, lam1=2.5, lam2=1.4, K=1.0, eta=25.0, phi=0.02, D=0.05), ref_ftsmc),
+    (ConventionalSMC(ARM, lam=7.0, K=[0.1, 0.02], D=[0.1, 0.02], P={"m_p": 0.1}, eta=0.05, phi=0.5), ref_smc),
+    (TerminalSMC(ARM, beta=4.0, p=7, q=5, K=3.0, eta=6.0, phi=0.3, D=0.05, P={"m_p": 0.1}), ref_tsmc),
+    (NonsingularTerminalSMC(ARM, beta=8.0, p=7, q=5, K=2.0, eta=30.0, phi=0.02, D=0.05, P={"m_p": 0.1}), ref_ntsmc),
+    (FastTerminalSMC(ARM, k1=2.0, k2=0.2, lam1=2.5, lam2=1.4, K=1.0, eta=25.0, phi=0.02, D=0.05, P={"m_p": 0.1}), ref_ftsmc),
     (ComputedTorque(ARM, Kp=[90.0, 60.0], Kd=[19.0, 15.0]), ref_ct),
     (PDGravity(ARM, Kp=[2.0, 0.7], Kd=[0.3, 0.05]), ref_pdg),
 ]

@@ -195,7 +195,9 @@ def test_external_torque_nan_is_named_as_not_finite():
 def test_joint_count_mismatch_names_the_part():
     ctl = SlidingModeController(TwoLinkArm(), "time_varying")
     with pytest.raises(ValueError, match="Experiment: hardware has 3 joints but the plant has 2"):
-        Experiment(TwoLinkArm(), ctl, StepReference([0.0, 0.0]), Hardware.ideal(3))
+        Experiment(TwoLinkArm(), ctl, StepReference([0.0, 0.0]), Hardware.ideal(coulomb=np.zeros(3)))
+    # components without per-joint arrays fit any arm
+    Experiment(TwoLinkArm(), ctl, StepReference([0.0, 0.0]), Hardware.ideal(3))
     with pytest.raises(ValueError, match="Experiment: reference has 3 joints but the plant has 2"):
         Experiment(TwoLinkArm(), ctl, StepReference([0.0, 0.0, 0.0]))
 

@@ -30,7 +30,7 @@ TARGET = Q0 + 1.0  # the paper's step: q_d1 = q1(0) + 1, q_d2 = 1
 def step_experiment(forcing="time_varying", payload=0.2, model_payload=0.2, hardware=None, T=1.0, **ctl):
     ctl.setdefault("tf", 0.8)
     ctl.setdefault("tn", 0.4)
-    return Experiment(TwoLinkArm(payload=payload), SlidingModeController(TwoLinkArm(payload=model_payload), forcing, **ctl),
+    return Experiment(TwoLinkArm(payload=payload), SlidingModeController.paper(TwoLinkArm(payload=model_payload), forcing, **ctl),
                       StepReference(TARGET), hardware if hardware is not None else Hardware.paper(), SimulationConfig(T=T),
                       label=f"{forcing} {payload}")
 

@@ -25,7 +25,9 @@ from pathlib import Path
 
 import numba
 from numba.core import types
-from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
+import pickle
+
+from numba.core.caching import CompileResultCacheImpl, FunctionCache, IndexDataCacheFile, _CacheLocator
 
 __all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "is_model", "package_stamp"]
 
@@ -102,8 +104,44 @@ class _PackageCacheImpl(CompileResultCacheImpl):
     _locator_classes = [_PackageLocator]
 
 
+class _SafeIndex(IndexDataCacheFile):
+    """An index whose entries may name classes this process cannot import (another process's
+    plug-in): then it reads as empty (a miss, recompiled), never as an error."""
+
+    def _load_index(self):
+        try:
+            return super()._load_index()
+        except (ImportError, AttributeError, EOFError, TypeError, pickle.UnpicklingError):
+            return {}
+
+
 class _PackageCache(FunctionCache):
+    """numba's function cache with the package's stamp; machine code specialised to plug-in
+    components (from outside the package) goes to an index of its own per set of plug-in files,
+    keyed to their contents, so it is never stale and never disturbs the package's own index."""
+
     _impl_class = _PackageCacheImpl
+
+    def __init__(self, py_func):
+        super().__init__(py_func)
+        self._stamp = self._impl.locator.get_source_stamp()
+        self._cache_file = _SafeIndex(cache_path=self._cache_path, filename_base=self._impl.filename_base,
+                                      source_stamp=self._stamp)
+        self._plugin_files = {}
+
+    def _file_for(self, sig):
+        from ._registry import external_sources
+
+        ext = external_sources(sig)
+        if not ext:
+            return self._cache_file
+        tag = hashlib.sha256("\0".join(path for path, _ in ext).encode()).hexdigest()[:12]
+        f = self._plugin_files.get(tag)
+        if f is None:
+            f = _SafeIndex(cache_path=self._cache_path, filename_base=f"{self._impl.filename_base}-plugin-{tag}",
+                           source_stamp=self._stamp)
+            self._plugin_files[tag] = f
+        return f
 
     def _index_key(self, sig, codegen):
         # a component registered from outside the package (a user's own law in their module) is
@@ -111,7 +149,21 @@ class _PackageCache(FunctionCache):
         # joins the key of this signature: an edited plug-in is a miss, never a stale hit
         from ._registry import external_sources
 
-        return (*super()._index_key(sig, codegen), external_sources(sig))
+        return (*super()._index_key(sig, codegen), tuple(d for _, d in external_sources(sig)))
+
+    def _load_overload(self, sig, target_context):
+        if not self._enabled:
+            return None
+        key = self._index_key(sig, target_context.codegen())
+        data = self._file_for(sig).load(key)
+        return None if data is None else self._impl.rebuild(target_context, data)
+
+    def _save_overload(self, sig, data):
+        if not self._enabled or not self._impl.check_cachable(data):
+            return
+        self._impl.locator.ensure_cache_path()
+        key = self._index_key(sig, data.codegen)
+        self._file_for(sig).save(key, self._impl.reduce(data))
 
 
 def jit(fn=None, **options):

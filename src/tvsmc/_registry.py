@@ -293,8 +293,8 @@ def lookup(role: str, name, *, allow_import: tuple[str, ...] = (), where: str = 
 
 
 # --------------------------------------------------------------------------- caches of plug-ins
-def external_sources(sig) -> tuple[str, ...]:
-    """SHA-256 digests of the source files of the plug-in components in a numba signature.
+def external_sources(sig) -> tuple[tuple[str, str], ...]:
+    """(path, SHA-256 digest) of the source files of the plug-in components in a numba signature.
 
     Part of the package cache's index key (:mod:`tvsmc._jit`): machine code compiled for a
     component defined outside the package is keyed to that component's file, so an edit to the
@@ -304,7 +304,7 @@ def external_sources(sig) -> tuple[str, ...]:
         return ()
     found: set[Path] = set()
     _walk(sig, found, set())
-    return tuple(hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else str(p) for p in sorted(found))
+    return tuple((str(p), hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "") for p in sorted(found))
 
 
 def _walk(ty, found: set, seen: set) -> None:

@@ -209,7 +209,26 @@ def _build_controller(kp, ctl: dict, raw_keys: set, model, joints):
         key = keys[name]
         values[name] = (joints.sized(kp("controller", name), v) if key.kind == "joint"
                         else dict(v) if key.kind == "table" else v)
-    return _wrap(kp("controller"), lambda: cls(model=model, **values))
+    return _component(kp, "controller", ctl, keys, lambda: cls(model=model, **values))
+
+
+def _component(kp, sec: str, table: dict, keys: dict, build):
+    """Build a component; its own ValueError ``"Cls: field = v is invalid ..."`` is re-raised
+    naming the key path (``controller.tn = 0.9 is invalid ...``), with the value as given."""
+    try:
+        return build()
+    except _Err:
+        raise
+    except (ValueError, TypeError) as exc:
+        msg = str(exc)
+        m = re.match(r"^[A-Za-z_][\w.]*: ([A-Za-z_]\w*)", msg)
+        if m and m.group(1) in keys:
+            name = m.group(1)
+            rest = msg[m.end(1):]
+            if rest.startswith(" = ") and name in table and " is invalid" in rest:
+                rest = f" = {show(table[name])}" + rest[rest.index(" is invalid"):]
+            raise _Err(f"{kp(sec, name)}{rest}") from None
+        raise _Err(f"{kp(sec)}: {msg}") from None
 
 
 def _paper_base(plant) -> dict:

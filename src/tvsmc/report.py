@@ -212,8 +212,8 @@ the target" metric). Peak |u|: applied torque. Final |e|: at the end of the run.
 of u per second. Fig. 1 has one joint, the scalar ideal error of e' = -c e + f; its IAE and ITAE are exact."""
 
 
-def _md_cell(text: str) -> str:
-    return text.replace("|", "\\|")
+def _md_cell(text) -> str:
+    return "-" if text is None else str(text).replace("|", "\\|")
 
 
 _PAPER = ("Lu, Chiu and Chen, Time-varying sliding-mode control for finite-time convergence, Electrical "

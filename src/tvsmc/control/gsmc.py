@@ -42,6 +42,8 @@ from .base import Controller
 __all__ = ["SlidingModeController", "GSMCModel", "gsmc_init", "gsmc_update", "FORCING_KINDS"]
 
 FORCING_KINDS = {"none": 0, "exponential": 1, "time_varying": 2}
+#: The paper's gains and bounds for its two-link arm (spec section 6): :meth:`SlidingModeController.paper`.
+PAPER_DESIGN = {"K": (0.10, 0.02), "D": (0.10, 0.02), "P": {"m_p": 0.1}}
 SWITCHING = {"sat": 0, "sign": 1}
 
 
@@ -293,6 +295,19 @@ class SlidingModeController(Controller):
         model = GSMCModel(SWITCHING[self.switching] == 1, np.stack([kind, c, K, D, phi, tf, tn]), P,
                           self.model.compiled())
         object.__setattr__(self, "_compiled_cache", model)
+
+    @classmethod
+    def paper(cls, model: Manipulator, forcing: str = "time_varying", **overrides) -> "SlidingModeController":
+        """The paper's design for its two-link arm (spec section 6): c = 10, K = D = (0.10, 0.02),
+        P = {"m_p": 0.1}, phi = 1, tf = 0.8, tn = tf / 2; ``overrides`` replace any of them.
+
+        The class's own defaults fit any arm (K = 0.1, D = 0, no parameter bounds); this names
+        the two-link numbers explicitly.
+        """
+        design = {"c": 10.0, "K": np.array(PAPER_DESIGN["K"]), "D": np.array(PAPER_DESIGN["D"]),
+                  "P": dict(PAPER_DESIGN["P"]), "phi": 1.0, "tf": 0.8}
+        design.update(overrides)
+        return cls(model, forcing, **design)
 
     @property
     def n(self) -> int:

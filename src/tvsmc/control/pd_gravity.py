@@ -52,6 +52,10 @@ def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
     pdg_update(model, data, q, qd, q_d, qd_d, u)
 
 
+#: Bandwidth of the default gains [rad/s].
+DEFAULT_WN = 10.0
+
+
 @register("controller", "pd_gravity", model=PDGModel, state_size=0, make_data=_make_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class PDGravity(Controller):
@@ -61,23 +65,30 @@ class PDGravity(Controller):
     ----------
     model : Manipulator
         The controller's model at p_hat (only its gravity is used).
-    Kp : float or ndarray, shape (n,)
-        Proportional gain [N m/rad], > 0.
-    Kd : float or ndarray, shape (n,)
-        Derivative gain [N m s/rad], > 0.
+    Kp : float or ndarray, shape (n,), optional
+        Proportional gain [N m/rad], > 0 (default wn^2 M_ii(0), wn = 10 rad/s: it scales with the arm).
+    Kd : float or ndarray, shape (n,), optional
+        Derivative gain [N m s/rad], > 0 (default 2 wn M_ii(0)).
     """
 
     model: Manipulator
-    Kp: np.ndarray = param(kind="joint", unit="N m/rad", lo=0, lo_open=True, doc="proportional gain of -Kp e - Kd e' + g_hat(q) (required: it scales with the arm; PDGravity.from_bandwidth sizes it)")
-    Kd: np.ndarray = param(kind="joint", unit="N m s/rad", lo=0, lo_open=True, doc="derivative gain (required)")
+    Kp: np.ndarray = param(None, kind="joint", unit="N m/rad", lo=0, lo_open=True,
+                           doc="proportional gain of -Kp e - Kd e' + g_hat(q); default wn^2 M_ii(0) with "
+                               "wn = 10 rad/s, scaled by the model's inertia (PDGravity.from_bandwidth)")
+    Kd: np.ndarray = param(None, kind="joint", unit="N m s/rad", lo=0, lo_open=True,
+                           doc="derivative gain; default 2 wn M_ii(0), critically damped with the default Kp")
     _compiled_cache: PDGModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         o = "PDGravity"
         plant = require_model(o, self.model)
         n = self.model.n
-        Kp = per_joint(o, "Kp", self.Kp, n, lambda a: a > 0, "be > 0 [N m/rad]")
-        Kd = per_joint(o, "Kd", self.Kd, n, lambda a: a > 0, "be > 0 [N m s/rad]")
+        if self.Kp is None or self.Kd is None:   # sized by the arm: the defaults fit any model
+            Mii = np.diag(self.model.inertia(np.zeros(n)))
+        Kp = (DEFAULT_WN ** 2 * Mii if self.Kp is None
+              else per_joint(o, "Kp", self.Kp, n, lambda a: a > 0, "be > 0 [N m/rad]"))
+        Kd = (2.0 * DEFAULT_WN * Mii if self.Kd is None
+              else per_joint(o, "Kd", self.Kd, n, lambda a: a > 0, "be > 0 [N m s/rad]"))
         object.__setattr__(self, "Kp", Kp)
         object.__setattr__(self, "Kd", Kd)
         object.__setattr__(self, "_compiled_cache", PDGModel(Kp, Kd, plant))
