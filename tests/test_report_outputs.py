@@ -29,6 +29,7 @@ def _scenario(tmp_path, body: str, name="c.toml") -> Path:
 
 # ---------------------------------------------------------------- item 2: diverging runs
 DIVERGING = ('name = "spin"\n[simulation]\nT = 0.5\n[metrics]\nT = 0.5\n[controller]\nc = [1e5, 1e5]\n'
+             'K = [0.10, 0.02]\nD = [0.10, 0.02]\nP = { m_p = 0.1 }\n'
              '[[cases]]\nlabel = "c = 1e5"\n[[cases]]\nlabel = "paper"\ncontroller = { c = 10.0 }\n'
              '[[claims]]\ntype = "robust"\ncases = ["c = 1e5"]\nreference = "paper"\ntolerance = 100\n')
 

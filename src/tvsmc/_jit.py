@@ -151,15 +151,21 @@ class _PackageCache(FunctionCache):
 
         return (*super()._index_key(sig, codegen), tuple(d for _, d in external_sources(sig)))
 
+    @staticmethod
+    def _uncachable(sig) -> bool:
+        from ._registry import external_sources
+
+        return any(d == "" for _, d in external_sources(sig))   # a plug-in without a source file
+
     def _load_overload(self, sig, target_context):
-        if not self._enabled:
+        if not self._enabled or self._uncachable(sig):
             return None
         key = self._index_key(sig, target_context.codegen())
         data = self._file_for(sig).load(key)
         return None if data is None else self._impl.rebuild(target_context, data)
 
     def _save_overload(self, sig, data):
-        if not self._enabled or not self._impl.check_cachable(data):
+        if not self._enabled or not self._impl.check_cachable(data) or self._uncachable(sig):
             return
         self._impl.locator.ensure_cache_path()
         key = self._index_key(sig, data.codegen)

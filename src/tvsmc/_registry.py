@@ -206,9 +206,10 @@ def register(role: str, name: str, *, model: type | None = None, **impls) -> Cal
                 if isinstance(impl, int) and not isinstance(impl, bool):
                     impl = _const(impl)
                 _write_overload(stub, model, impl)
-            src = Path(sys.modules[cls.__module__].__file__ or "").resolve()
-            if _PACKAGE_DIR not in src.parents:
-                _EXTERNAL[model] = src
+            mod_file = getattr(sys.modules.get(cls.__module__), "__file__", None)
+            src = Path(mod_file).resolve() if mod_file else None
+            if src is None or _PACKAGE_DIR not in src.parents:
+                _EXTERNAL[model] = src    # None: defined where there is no file (a notebook, python -c)
         _COMPONENTS[role][name] = cls
         cls.registered_name = name
         cls.registered_role = role
@@ -298,13 +299,15 @@ def external_sources(sig) -> tuple[tuple[str, str], ...]:
 
     Part of the package cache's index key (:mod:`tvsmc._jit`): machine code compiled for a
     component defined outside the package is keyed to that component's file, so an edit to the
-    file is a cache miss, never a stale hit.
+    file is a cache miss, never a stale hit. A component defined where there is no file has the
+    digest ``""``: its machine code is not cached at all.
     """
     if not _EXTERNAL:
         return ()
     found: set[Path] = set()
     _walk(sig, found, set())
-    return tuple((str(p), hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "") for p in sorted(found))
+    return tuple((str(p), hashlib.sha256(p.read_bytes()).hexdigest() if p is not None and p.is_file() else "")
+                 for p in sorted(found, key=str))
 
 
 def _walk(ty, found: set, seen: set) -> None:

@@ -12,6 +12,7 @@ the reference tables of ``docs/config.md`` (``python tools/gen_config_docs.py``)
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from pathlib import Path
 
@@ -132,19 +133,32 @@ def _paper_default(role: str, name: str):
     return None
 
 
+@functools.lru_cache(maxsize=None)
+def _flat_keys() -> tuple:
+    return tuple(_flat_items())
+
+
 def hardware_flat_keys() -> dict[str, Key]:
+    """The flat keys of [hardware] (today's settings), each the key of a standard component.
+
+    The default shown is the paper's hardware for the two-link arm; on a URDF arm the torque
+    limits default to the URDF's effort limits and friction to 0. The same Key objects on
+    every call (a default is recognised by identity: an absent key, not an equal value).
+    """
+    return dict(_flat_keys())
+
+
+def _flat_items():
     """The flat keys of [hardware] (today's settings), each the key of a standard component.
 
     The default shown is the paper's hardware for the two-link arm; on a URDF arm the torque
     limits default to the URDF's effort limits and friction to 0.
     """
-    out = {}
     for flat, (role, fname) in FLAT_KEYS.items():
         key = component_keys(_HW_STANDARD[role])[fname]
         dflt = _paper_default(role, fname)
-        out[flat] = dataclasses.replace(key, default=key.default if dflt is None else dflt,
+        yield flat, dataclasses.replace(key, default=key.default if dflt is None else dflt,
                                         doc=key.doc + f" (= [hardware.{role}] {fname})")
-    return out
 
 
 def component_section(role: str, ctype: str) -> dict[str, Key]:

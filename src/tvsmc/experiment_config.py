@@ -257,7 +257,8 @@ def _build_hardware(kp, hw: dict, plant, joints) -> Hardware:
             cls, kwargs = standard, dict(base[role])
         keys = component_keys(cls)
         given = {f: (joints.sized(kp("hardware", k), hw[k]) if flat_keys[k].kind == "joint" else hw[k])
-                 for k, (r, f) in FLAT_KEYS.items() if r == role and k in hw}
+                 for k, (r, f) in FLAT_KEYS.items()
+                 if r == role and k in hw and hw[k] is not flat_keys[k].default}   # a filled default: the arm's
         if table is not None:
             path = kp("hardware", role) + "."
             given.update({k: (joints.sized(path + k, v) if keys[k].kind == "joint" else v)
@@ -384,6 +385,9 @@ def _hardware_section(where: str, raw) -> dict:
         cls = lookup(role, ctype, where=f"{where}{role}.type")
         given = check_section(f"{where}{role}.", component_section(role, cls.registered_name), table, fill=False)
         out[role] = {**given, "type": cls.registered_name}
+    for k, key in flat_schema.items():   # the defaults of the standard components (a sweep varies them)
+        if k not in out and FLAT_KEYS[k][0] not in out:
+            out[k] = key.default
     return out
 
 

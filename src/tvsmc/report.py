@@ -162,7 +162,7 @@ def _csv_text(o: ScenarioOutcome) -> str:
 
     for c in o.cases:
         for j, jm in enumerate(c.joints or [{}]):
-            w.writerow([o.name, c.label, c.forcing, cell(c.tf), cell(c.tn), cell(c.payload), c.status, c.diverging, j + 1,
+            w.writerow([o.name, c.label, c.forcing or "", cell(c.tf), cell(c.tn), cell(c.payload), c.status, c.diverging, j + 1,
                         *(cell(jm.get(k)) for k in JOINT_METRICS), *(cell(c.extras.get(k)) for k in extras)])
     return buf.getvalue()
 
@@ -180,7 +180,7 @@ def _rows(o: ScenarioOutcome) -> list[list[str]]:
 
     rows = []
     for c in o.cases:
-        head = [c.label, c.forcing, lst(c.tf), lst(c.tn), lst(c.payload)]
+        head = [c.label, c.forcing or "-", lst(c.tf), lst(c.tn), lst(c.payload)]
         if c.status != "ok":
             rows.append(head + ["-", c.status] + ["-"] * (len(_HEAD) - 7))
         if c.diverging:

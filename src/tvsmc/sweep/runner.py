@@ -36,8 +36,9 @@ def metric_columns(n_joints: int) -> list[str]:
     return [f"{m}_{j + 1}" for m in METRICS for j in range(n_joints)]
 
 
-def _limits(settings: dict, n: int) -> np.ndarray:
-    lim = settings.get("hardware", {}).get("torque_limit")
+def _limits(hardware, n: int) -> np.ndarray:
+    """The run's torque limits (n,) [N m], inf without limits (from the built hardware)."""
+    lim = hardware.torque_limit
     if lim is None:
         return np.full(n, np.inf)
     return np.broadcast_to(np.asarray(lim, dtype=float), (n,))
@@ -62,7 +63,7 @@ def run_one(doc: dict, source: str, case: str, overrides: dict, n_joints: int, d
         mets = {k: np.asarray(v, dtype=float) for k, v in br.metrics.items()}
         u_cmd = np.abs(br.result.u_cmd)
         n = u_cmd.shape[1]
-        lim = _limits(cs.settings, n)
+        lim = _limits(cs.experiment.hardware, n)
         peak = u_cmd.max(axis=0)
         mets["peak_command"] = peak
         mets["limit_ratio"] = np.where(np.isfinite(lim), peak / lim, np.nan)
