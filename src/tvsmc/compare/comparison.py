@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable
 
 from ..claims import comparison_claims
-from ..experiment_config import CaseSpec, Scenario, parse_scenario
+from ..experiment_config import CaseSpec, Scenario, parse_scenario, read_scenario_file
 from ..sim import SimulationResult
 from .metrics import COMPARE_METRICS, law_metrics
 from .tuning import settling, tune_gain, with_gain
@@ -62,19 +60,8 @@ def load_comparison(path_or_text, source: str | None = None) -> tuple[Scenario, 
         Naming the key (``compare.tune.SMC.lo``) for a bad ``[compare]`` value, as
         :func:`tvsmc.experiment_config.load_scenario` does for the rest.
     """
-    if isinstance(path_or_text, str) and "\n" in path_or_text:
-        text, src = path_or_text, source or "<text>"
-    else:
-        src = source or str(path_or_text)
-        try:
-            text = Path(path_or_text).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ValueError(f"{src}: cannot read the file: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{src}: invalid TOML: {exc}") from None
-    scn = dataclasses.replace(parse_scenario(data, src), source=src)
+    data, src, base_dir = read_scenario_file(path_or_text, source)  # the one reader: relative paths work
+    scn = dataclasses.replace(parse_scenario(data, src, base_dir), source=src)
     c = data.get("compare")
     if not isinstance(c, dict):
         raise ValueError(f"{src}: compare is required: a [compare] table with target and [compare.tune]")
