@@ -376,7 +376,7 @@ def _py_cases() -> list[tuple[str, object, str]]:
         ("py-run_scenario-T", lambda: run_scenario(parse_scenario(ok, "x"), T=-1.0), "T"),
         ("py-reproduce-str", lambda: reproduce("step", None), "scenarios"),
         ("py-reproduce-None-member", lambda: reproduce([None], None), "scenarios[0]"),
-        ("py-load_scenario-None", lambda: load_scenario(None), "path_or_text"),
+        ("py-load_scenario-None", lambda: load_scenario(None), "scenario = None"),
         ("py-load_scenario-missing", lambda: load_scenario("/nonexistent/x.toml"), "x.toml"),
         ("py-parse_scenario-cases-empty", lambda: parse_scenario({"name": "x", "cases": []}, "x"), "cases"),
         ("py-parse_scenario-no-name", lambda: parse_scenario({"cases": [{"label": "a"}]}, "x"), "name"),

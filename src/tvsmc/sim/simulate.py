@@ -158,10 +158,11 @@ class Experiment:
             if val is not None and val != n:
                 raise ValueError(f"{o}: {name} has {val} joints but the plant has {n}")
         periods = int(round(self.config.T / self.config.Ts))
-        delay = getattr(self.hardware, "delay_periods", 0)
-        if isinstance(delay, int) and delay >= periods:
-            raise ValueError(f"{o}: hardware.delay_periods = {delay} is invalid: must be < the run's {periods} control "
-                             f"periods (T / Ts = {self.config.T:g} / {self.config.Ts:g}): no command would reach the plant")
+        delay = getattr(getattr(self.hardware, "delay", None), "periods", 0)
+        if isinstance(delay, (int, np.integer)) and delay >= periods:
+            raise ValueError(f"{o}: hardware.delay_periods = {delay} is invalid (the delay's periods): must be < the "
+                             f"run's {periods} control periods (T / Ts = {self.config.T:g} / {self.config.Ts:g}): no "
+                             "command would reach the plant")
 
 
 def _prepare(ex: Experiment):
