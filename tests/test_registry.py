@@ -225,3 +225,59 @@ def test_an_edited_plugin_never_runs_stale_machine_code(tmp_path):
     src = (mod / "scaled_pd.py").read_text()
     (mod / "scaled_pd.py").write_text(src.replace("GAIN = 1.0", "GAIN = 100.0"))
     assert run() == pytest.approx(100.0 * 2.0 * 0.5, rel=1e-12)  # the edit, not the cached x1
+
+
+# --------------------------------------------------------------------------- one loader
+_REL = """name = "rel"
+[simulation]
+T = 0.01
+[metrics]
+T = 0.01
+[plant]
+type = "urdf"
+urdf = "arms/arm.urdf"
+payload = 0.2
+[controller]
+P = { "payload.m" = 0.1 }
+[[cases]]
+label = "a"
+[sweep]
+[[sweep.params]]
+key = "controller.tf"
+values = [0.6, 0.8]
+"""
+
+
+def test_relative_urdf_resolves_against_the_file_for_every_command(tmp_path, monkeypatch):
+    """plant.urdf relative to the scenario's folder works in simulate, compare, sweep and tune run
+    from another folder (issue 14, item 6: only simulate resolved it before)."""
+    pytest.importorskip("pinocchio")
+    from tvsmc.cli.common import load_document
+    from tvsmc.compare import load_comparison
+    from tvsmc.experiment_config import load_scenario
+    from tvsmc.plants.urdf import TWO_LINK_URDF
+    from tvsmc.sweep.plan import make_plan
+    from tvsmc.sweep.runner import run_one
+
+    (tmp_path / "cfg" / "arms").mkdir(parents=True)
+    shutil.copy(TWO_LINK_URDF, tmp_path / "cfg" / "arms" / "arm.urdf")
+    cfg = tmp_path / "cfg" / "rel.toml"
+    cfg.write_text(_REL)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    rel = Path("..") / "cfg" / "rel.toml"
+    (tmp_path / "cfg" / "sim.toml").write_text(_REL.split("[sweep]")[0])
+    assert load_scenario(Path("..") / "cfg" / "sim.toml").cases[0].experiment.plant.n == 2   # simulate
+    cmp_text = _REL.split("[sweep]")[0] + '[compare]\ntarget = "a"\n'
+    (tmp_path / "cfg" / "cmp.toml").write_text(cmp_text)
+    scn, _ = load_comparison(Path("..") / "cfg" / "cmp.toml")                         # compare
+    assert scn.cases[0].experiment.plant.n == 2
+    for command in ("sweep", "tune"):                                                # sweep and tune read it so
+        doc, source = load_document(command, str(rel))
+        assert Path(doc["plant"]["urdf"]).is_absolute()
+    doc, source = load_document("sweep", str(rel))
+    plan = make_plan(doc, source)
+    run = plan.runs[0]
+    status, mets, _ = run_one(plan.doc, source, run.case, run.applied, plan.n_joints)
+    assert status == "ok" and np.all(np.isfinite(mets["iae"]))

@@ -51,7 +51,7 @@ from .sim import Experiment, SimulationConfig
 from .trajectories import CircleReference, StepReference
 
 __all__ = ["SCHEMA", "CLAIM_SCHEMA", "Key", "CaseSpec", "ClaimSpec", "Scenario", "parse_scenario", "load_scenario",
-           "read_scenario_file", "schema_markdown"]
+           "read_scenario_file", "resolve_relative_paths", "PATH_KEYS", "schema_markdown"]
 
 _Err = SchemaError
 _bad = bad
@@ -588,7 +588,28 @@ def read_scenario_file(path_or_text: str | Path, source: str | None = None) -> t
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{src}: invalid TOML: {exc}") from None
-    return data, src, base_dir
+    return (data if base_dir is None else resolve_relative_paths(data, base_dir)), src, base_dir
+
+
+#: Keys of a scenario that name files: (section, key). Relative ones resolve against the file's folder.
+PATH_KEYS = (("plant", "urdf"),)
+
+
+def resolve_relative_paths(doc: dict, base_dir: str | Path) -> dict:
+    """A copy of ``doc`` whose relative file paths (:data:`PATH_KEYS`, shared and in every case) are
+    absolute, resolved against ``base_dir``: the document then means the same from any folder and
+    in any process (a sweep's Dask workers, a tune's trials)."""
+    import copy
+
+    out = copy.deepcopy(doc)
+    base = Path(base_dir)
+    tables = [out] + [c for c in out.get("cases", []) if isinstance(c, dict)] if isinstance(out, dict) else []
+    for table in tables:
+        for sec, key in PATH_KEYS:
+            t = table.get(sec)
+            if isinstance(t, dict) and isinstance(t.get(key), str) and t[key] and not Path(t[key]).is_absolute():
+                t[key] = str(base / t[key])
+    return out
 
 
 def load_scenario(path_or_text: str | Path, source: str | None = None) -> Scenario:

@@ -138,16 +138,10 @@ def load_document(command: str, config: str) -> tuple[dict, str]:
     where, builtin = config_source(command, config)
     if builtin:
         return tomllib.loads(scenarios.text(config)), f"{config}.toml"
-    try:
-        text = Path(where).read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{config}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
-    except OSError as exc:
-        raise ValueError(f"{config}: cannot read the file: {exc.strerror or exc}") from None
-    try:
-        return tomllib.loads(text), str(config)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{config}: invalid TOML: {exc}") from None
+    from ..experiment_config import read_scenario_file
+
+    doc, _, _ = read_scenario_file(Path(where), str(config))   # the one reader: relative paths resolved
+    return doc, str(config)
 
 
 def progress_bar(args, desc: str, unit: str, total: int | None = 0):
