@@ -281,3 +281,17 @@ def test_relative_urdf_resolves_against_the_file_for_every_command(tmp_path, mon
     run = plan.runs[0]
     status, mets, _ = run_one(plan.doc, source, run.case, run.applied, plan.n_joints)
     assert status == "ok" and np.all(np.isfinite(mets["iae"]))
+
+
+def test_cli_plugin_option_imports_the_users_module(tmp_path, monkeypatch, capsys):
+    from tvsmc.cli import main
+
+    monkeypatch.syspath_prepend(str(PLUGINS))
+    cfg = tmp_path / "p.toml"
+    cfg.write_text('name = "p"\n[simulation]\nT = 0.01\n[metrics]\nT = 0.01\n[controller]\ntype = "scaled_pd"\n'
+                   'Kp = 3.0\n[[cases]]\nlabel = "mine"\n')
+    assert main(["--plugin", "scaled_pd", "simulate", str(cfg), "--json"]) == 0
+    assert '"label": "mine"' in capsys.readouterr().out
+    assert main(["--plugin", "no_such_plugin_module", "simulate", str(cfg)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("tvsmc: error: --plugin no_such_plugin_module: cannot import it") and "\n" not in err

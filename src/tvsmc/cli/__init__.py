@@ -12,6 +12,7 @@ allowed, without a traceback, and exits with status 2.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from .common import Parser, UsageError, unknown_options
 
@@ -31,6 +32,9 @@ def build_parser() -> Parser:
 
     p = Parser(prog="tvsmc", description="Finite-time sliding-mode control of robot manipulators.")
     p.add_argument("--version", action="version", version=f"tvsmc {__version__}")
+    p.add_argument("--plugin", metavar="MODULE", action="append",
+                   help="import MODULE first (repeatable, before the command): your own registered components, "
+                        "selectable in scenario files by name")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND",
                            help=f"{', '.join(COMMANDS)} (tvsmc COMMAND --help)")
     for name in COMMANDS:
@@ -39,12 +43,39 @@ def build_parser() -> Parser:
     return p
 
 
+def load_plugins(argv: list[str]) -> list[str]:
+    """Import the modules of leading ``--plugin MODULE`` options (the user's own components,
+    which register themselves on import) and return the rest of ``argv``.
+
+    A scenario file never imports code; this is how a user allows it explicitly. The current
+    folder is importable, as with ``python -m``.
+    """
+    import importlib
+
+    rest = list(argv)
+    while rest and (rest[0] == "--plugin" or rest[0].startswith("--plugin=")):
+        if rest[0] == "--plugin":
+            if len(rest) < 2 or rest[1].startswith("-") or not rest[1]:
+                raise UsageError("--plugin needs a module name (tvsmc --plugin my_laws simulate my.toml)")
+            name, rest = rest[1], rest[2:]
+        else:
+            name, rest = rest[0].split("=", 1)[1], rest[1:]
+        if "" not in sys.path and "." not in sys.path and str(Path.cwd()) not in sys.path:
+            sys.path.insert(0, str(Path.cwd()))
+        try:
+            importlib.import_module(name)
+        except ImportError as exc:
+            raise UsageError(f"--plugin {name}: cannot import it: {exc}") from None
+    return rest
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``tvsmc argv``; return the exit status (0 done, 1 a claim failed, 2 bad input, 130 interrupted)."""
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     commands = set(COMMANDS)
     try:
+        argv = load_plugins(argv)
         if argv and argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version"):
             raise UsageError(f"unrecognized arguments: {' '.join(argv)}; give a command first: "
                              f"{', '.join(sorted(commands))} (see: tvsmc --help)")
