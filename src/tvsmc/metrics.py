@@ -14,7 +14,6 @@ from __future__ import annotations
 from typing import Callable, Sequence
 
 import numpy as np
-from scipy import integrate
 
 from ._validation import as_float_array, require
 
@@ -70,12 +69,16 @@ def iae(t, x, T: float | None = 1.0) -> np.ndarray:
 
 
 def _iae(t, x):
-    return integrate.trapezoid(np.abs(x), t, axis=0)
+    from scipy.integrate import trapezoid  # imported on first use: scipy.integrate costs 0.3 s to import
+
+    return trapezoid(np.abs(x), t, axis=0)
 
 
 def _itae(t, x):
+    from scipy.integrate import trapezoid
+
     w = t.reshape((-1,) + (1,) * (x.ndim - 1))
-    return integrate.trapezoid(w * np.abs(x), t, axis=0)
+    return trapezoid(w * np.abs(x), t, axis=0)
 
 
 def itae(t, x, T: float | None = 1.0) -> np.ndarray:
@@ -85,6 +88,8 @@ def itae(t, x, T: float | None = 1.0) -> np.ndarray:
 
 
 def _exact(fun: Callable[[float], np.ndarray], T: float, points: Sequence[float], weight: bool) -> np.ndarray:
+    from scipy import integrate
+
     pts = sorted(p for p in points if 0.0 < p < T)
     edges = [0.0, *pts, T]
     probe = np.asarray(fun(0.0), dtype=float)

@@ -14,7 +14,27 @@ import numpy as np
 
 from .._validation import as_float_array, require
 
-__all__ = ["ForcingFunction"]
+__all__ = ["ForcingFunction", "broadcast_eval"]
+
+
+def broadcast_eval(kernel, which: int, *args) -> np.ndarray:
+    """Evaluate a compiled element-wise ``kernel`` on NumPy-broadcast float64 arguments.
+
+    ``kernel(which, a0, a1, ..., out)`` takes flat, contiguous float64 arrays of one length
+    (``which`` is passed through as an int) and fills ``out``. This replaces numba ufuncs,
+    which compile (or load from the disk cache) when they are *defined*, i.e. at import:
+    a ``tvsmc.jit`` kernel compiles on its first call only, then comes from the cache.
+
+    Returns
+    -------
+    ndarray, shape ``np.broadcast_shapes(*(np.shape(a) for a in args))``
+    """
+    arrs = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in args))
+    shape = arrs[0].shape
+    flat = [np.ascontiguousarray(a).reshape(-1) for a in arrs]
+    out = np.empty(flat[0].size)
+    kernel(int(which), *flat, out)
+    return out.reshape(shape)
 
 
 class ForcingFunction:

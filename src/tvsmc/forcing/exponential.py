@@ -6,9 +6,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
 
-from .base import ForcingFunction
+from .._jit import jit
+from .base import ForcingFunction, broadcast_eval
 
 __all__ = ["ExponentialForcing", "rea_state"]
 
@@ -29,9 +30,11 @@ def rea_state(t, c, e0, de0):
     return f, fd, e, ed, edd
 
 
-@vectorize(["float64(int64, float64, float64, float64, float64)"], cache=True)
-def _rea_ufunc(which, t, c, e0, de0):
-    return rea_state(t, c, e0, de0)[which]
+@jit
+def _rea_eval(which, t, c, e0, de0, out):
+    """out[i] = component ``which`` of :func:`rea_state` at element i (flat arrays)."""
+    for i in range(out.size):
+        out[i] = rea_state(t[i], c[i], e0[i], de0[i])[which]
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,4 +74,4 @@ class ExponentialForcing(ForcingFunction):
         self._check_common()
 
     def _evaluate(self, which: int, t: np.ndarray) -> np.ndarray:
-        return np.asarray(_rea_ufunc(which, t, self.c, self.e0, self.de0), dtype=float)
+        return broadcast_eval(_rea_eval, which, t, self.c, self.e0, self.de0)

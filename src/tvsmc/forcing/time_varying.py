@@ -17,10 +17,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
 
+from .._jit import jit
 from .._validation import as_float_array, require
-from .base import ForcingFunction
+from .base import ForcingFunction, broadcast_eval
 
 __all__ = ["TimeVaryingForcing", "tv_alpha", "tv_state"]
 
@@ -92,14 +93,18 @@ def tv_state(t, c, e0, de0, alpha, tn, tf):
     return f, fd, e, ed, edd
 
 
-@vectorize(["float64(int64, float64, float64, float64, float64, float64, float64, float64)"], cache=True)
-def _tv_ufunc(which, t, c, e0, de0, alpha, tn, tf):
-    return tv_state(t, c, e0, de0, alpha, tn, tf)[which]
+@jit
+def _tv_eval(which, t, c, e0, de0, alpha, tn, tf, out):
+    """out[i] = component ``which`` of :func:`tv_state` at element i (flat arrays)."""
+    for i in range(out.size):
+        out[i] = tv_state(t[i], c[i], e0[i], de0[i], alpha[i], tn[i], tf[i])[which]
 
 
-@vectorize(["float64(float64, float64, float64, float64, float64)"], cache=True)
-def _tv_alpha_ufunc(c, e0, de0, tn, tf):
-    return tv_alpha(c, e0, de0, tn, tf)
+@jit
+def _tv_alpha_eval(which, c, e0, de0, tn, tf, out):
+    """out[i] = :func:`tv_alpha` at element i (flat arrays; ``which`` unused)."""
+    for i in range(out.size):
+        out[i] = tv_alpha(c[i], e0[i], de0[i], tn[i], tf[i])
 
 
 @dataclass(frozen=True, slots=True)
@@ -170,7 +175,7 @@ class TimeVaryingForcing(ForcingFunction):
         object.__setattr__(self, "tf", np.array(tf, dtype=float))
         object.__setattr__(self, "tn", np.array(tn, dtype=float))
         with np.errstate(all="ignore"):
-            alpha = np.asarray(_tv_alpha_ufunc(self.c, self.e0, self.de0, self.tn, self.tf), dtype=float)
+            alpha = broadcast_eval(_tv_alpha_eval, 0, self.c, self.e0, self.de0, self.tn, self.tf)
         if not np.all(np.isfinite(alpha)):
             raise ValueError(f"{owner}: alpha (14) is not finite for c = {self.c.tolist()}, tn = {self.tn.tolist()}, "
                              f"tf = {self.tf.tolist()}: the design is outside floating-point range")
@@ -180,6 +185,4 @@ class TimeVaryingForcing(ForcingFunction):
         return tuple(sorted(set(self.tn.ravel().tolist()) | set(self.tf.ravel().tolist())))
 
     def _evaluate(self, which: int, t: np.ndarray) -> np.ndarray:
-        return np.asarray(
-            _tv_ufunc(which, t, self.c, self.e0, self.de0, self.alpha, self.tn, self.tf), dtype=float
-        )
+        return broadcast_eval(_tv_eval, which, t, self.c, self.e0, self.de0, self.alpha, self.tn, self.tf)

@@ -6,10 +6,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
+
+from .._jit import jit
 
 from .._validation import fmt
-from .base import ForcingFunction
+from .base import ForcingFunction, broadcast_eval
 
 __all__ = ["ZeroForcing", "zero_state"]
 
@@ -24,9 +26,11 @@ def zero_state(t, c, e0, de0):
     return 0.0, 0.0, e0 * ex, -c * e0 * ex, c * c * e0 * ex
 
 
-@vectorize(["float64(int64, float64, float64, float64, float64)"], cache=True)
-def _zero_ufunc(which, t, c, e0, de0):
-    return zero_state(t, c, e0, de0)[which]
+@jit
+def _zero_eval(which, t, c, e0, de0, out):
+    """out[i] = component ``which`` of :func:`zero_state` at element i (flat arrays)."""
+    for i in range(out.size):
+        out[i] = zero_state(t[i], c[i], e0[i], de0[i])[which]
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,4 +81,4 @@ class ZeroForcing(ForcingFunction):
                 "(sigma sigma' <= -eta |sigma|), so use ExponentialForcing or TimeVaryingForcing "
                 "for a motion that starts on the surface"
             )
-        return np.asarray(_zero_ufunc(which, t, self.c, self.e0, self.de0), dtype=float)
+        return broadcast_eval(_zero_eval, which, t, self.c, self.e0, self.de0)
