@@ -55,7 +55,7 @@ GOAL_SIM_MS = 5.0             # (a) the goal of issue 11
 TARGET_COLD_S = 5.0           # (e) first simulate in a fresh process (compile)
 TARGET_WARM_S = 0.1           # (e) first simulate in a new process with the cache
 TARGET_BATCH_RATE = 2.0e6     # (b) control periods / s with 2 workers
-TARGET_STEP_US = 5.0          # (c) one controller step from Python
+TARGET_STEP_US = 2.0           # (c) one controller step from Python (issue 19; 5 us in issue 11)
 TARGET_SPEEDUP = 100.0        # (d) compiled vs per-step NumPy
 PAPER_BUDGET_US = 81.92       # the paper's control period
 

@@ -27,6 +27,7 @@ from abc import ABC, abstractmethod
 
 import numba
 import numpy as np
+from numba._dispatcher import compute_fingerprint as _fingerprint
 
 from .._jit import jit
 from .._validation import fmt
@@ -35,6 +36,11 @@ __all__ = ["Controller", "ctrl_state_size", "ctrl_make_data", "ctrl_init", "ctrl
 
 _INPUTS = ("q_meas", "qd_meas", "q_d", "qd_d", "qdd_d")
 _F64 = np.dtype(np.float64)
+#: numba's type fingerprint of a writable, C-contiguous 1-D float64 array (checked in C, about
+#: a third of the time of the equivalent attribute checks in Python)
+_FP_VEC = _fingerprint(np.empty(2))
+_ENTRIES = ("_step_entry", "_flat_entry")  # per-process machine-code entries: never pickled
+_SEQ = (list, tuple)
 
 
 def _compiled_only(name):
@@ -71,19 +77,37 @@ def _init_alloc(model, t0, q, qd, q_d, qd_d, qdd_d):
     return state
 
 
-@jit
-def _step_alloc(model, n, n_diag, t, q, qd, q_d, qd_d, qdd_d, state):
-    """Checked, allocating step: (u, new_state, diag, code); code 0 ok, 1 a size, 2 not finite, 3 state size."""
-    new_state = np.empty_like(state)
-    u = np.empty(n)
-    diag = np.empty((n_diag, n))
+@jit(nogil=False)  # about a microsecond of work: releasing the GIL would cost a tenth of it
+def _step_into(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    """Checked step into the caller's arrays: code 0 ok, 1 a size, 2 not finite, 3 state size.
+
+    The outputs ``u`` (n,), ``new_state`` and ``diag`` (n_diag, n) are allocated by the caller
+    (in Python): handing three new arrays back from compiled code costs more than the law.
+    """
+    n = u.size
     if q.size != n or qd.size != n or q_d.size != n or qd_d.size != n or qdd_d.size != n:
-        return u, new_state, diag, 1
-    if state.size != ctrl_state_size(model, n):
-        return u, new_state, diag, 3
+        return 1
+    if state.size != ctrl_state_size(model, n) or new_state.size != state.size:
+        return 3
     data = ctrl_make_data(model, n)
-    code = _step_checked(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag)
-    return u, new_state, diag, code
+    return _step_checked(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag)
+
+
+@jit(nogil=False)
+def _step_flat(model, t, x, state, new_state, u, diag):
+    """:func:`_step_into` with the five inputs in one vector x = (q, qd, q_d, qd_d, qdd_d), shape (5 n,).
+
+    The list path of :meth:`Controller.step`: one conversion of one flat list costs a fifth
+    of five; the slices are C-contiguous, so :func:`_step_checked` is the same machine code.
+    """
+    n = u.size
+    if x.size != 5 * n:
+        return 1
+    if state.size != ctrl_state_size(model, n) or new_state.size != state.size:
+        return 3
+    data = ctrl_make_data(model, n)
+    return _step_checked(model, data, t, x[0:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:4 * n], x[4 * n:5 * n], state,
+                         new_state, u, diag)
 
 
 @jit(_nrt=False)
@@ -121,7 +145,7 @@ class Controller(ABC):
     Provided: :meth:`init` and :meth:`step`, which run the compiled interface from Python.
     """
 
-    __slots__ = ("_step_entry",)  # the compiled step for this controller's types, found on first use
+    __slots__ = ("_step_entry", "_flat_entry")  # the compiled steps for this controller's types, found on first use
 
     @property
     @abstractmethod
@@ -179,9 +203,9 @@ class Controller(ABC):
         state = {}
         for cls in type(self).__mro__:
             for name in getattr(cls, "__slots__", ()):
-                if name != "_step_entry" and hasattr(self, name):
+                if name not in _ENTRIES and hasattr(self, name):
                     state[name] = getattr(self, name)
-        state.update({k: v for k, v in getattr(self, "__dict__", {}).items() if k != "_step_entry"})
+        state.update({k: v for k, v in getattr(self, "__dict__", {}).items() if k not in _ENTRIES})
         return state
 
     def __setstate__(self, state):
@@ -195,12 +219,52 @@ class Controller(ABC):
         tuples costs more than the law itself; the inputs are normalised by :meth:`_args`,
         so their types never change.
         """
-        args = (self.compiled(), self.n, len(self.diag_names), *inputs)
-        _step_alloc(*args)  # compiles (or loads from the cache) for these types
-        entry = _step_alloc.overloads[tuple(numba.typeof(a) for a in args)].entry_point
-        found = (entry, *args[:3])
+        model, n, n_diag, size = self.compiled(), self.n, len(self.diag_names), self.state_size
+        outputs = (np.empty(size), np.empty(n), np.empty((n_diag, n)))
+        args = (model, *inputs, *outputs)
+        _step_into(*args)  # compiles (or loads from the cache) for these types
+        entry = _step_into.overloads[tuple(numba.typeof(a) for a in args)].entry_point
+        found = (entry, model, n, n_diag, size)
         object.__setattr__(self, "_step_entry", found)
         return found
+
+    def _find_flat_entry(self, t, x, st):
+        """:meth:`_find_entry` for the list path (:func:`_step_flat`): (entry, model, n, n_diag)."""
+        model, n, n_diag, size = self.compiled(), self.n, len(self.diag_names), self.state_size
+        args = (model, t, x, st, np.empty(size), np.empty(n), np.empty((n_diag, n)))
+        _step_flat(*args)
+        found = (_step_flat.overloads[tuple(numba.typeof(a) for a in args)].entry_point, model, n, n_diag)
+        object.__setattr__(self, "_flat_entry", found)
+        return found
+
+    def _step_lists(self, t, q_meas, qd_meas, reference, state):
+        """The step for inputs given as Python lists or tuples of numbers (None: not that case)."""
+        try:
+            q_d, qd_d, qdd_d = reference
+        except (TypeError, ValueError):
+            return None
+        if not (type(qd_meas) in _SEQ and type(q_d) in _SEQ and type(qd_d) in _SEQ and type(qdd_d) in _SEQ
+                and type(state) is np.ndarray and _fingerprint(state) == _FP_VEC):
+            return None
+        try:
+            x = np.array([*q_meas, *qd_meas, *q_d, *qd_d, *qdd_d], dtype=np.float64)
+        except (TypeError, ValueError):
+            return None
+        t = float(t)
+        try:
+            entry, model, n, n_diag = self._flat_entry
+        except AttributeError:
+            if x.ndim != 1:
+                return None
+            entry, model, n, n_diag = self._find_flat_entry(t, x, state)
+        if x.ndim != 1 or len(q_meas) != n or len(qd_meas) != n or len(q_d) != n or len(qd_d) != n:
+            return None  # (qdd_d's length follows from the total, checked in the compiled step)
+        u = np.empty(n)
+        new_state = np.empty(state.size)
+        diag = np.empty((n_diag, n))
+        if entry(model, t, x, state, new_state, u, diag) != 0:
+            return None  # the general path names what is wrong
+        return u, new_state, diag
 
     def init(self, t0, q_meas, qd_meas, reference) -> np.ndarray:
         """Controller state at the start, from the first measurement and the reference.
@@ -244,18 +308,37 @@ class Controller(ABC):
         new_state : ndarray, shape (state_size,)
         diag : ndarray, shape (len(diag_names), n)
         """
-        q, qd, q_d, qd_d, qdd_d = self._args(q_meas, qd_meas, reference)
-        st = state
-        if type(st) is not np.ndarray or st.dtype is not _F64 or st.ndim != 1 or st.strides[0] != 8:
-            st = np.ascontiguousarray(state, dtype=np.float64)
-            if st.ndim != 1:
-                raise ValueError(f"{type(self).__name__}.step: state must be the float array of shape "
-                                 f"({self.state_size},) that init() or step() returned, got shape {st.shape}")
+        # the common case (six writable float64 C vectors) checked in C by numba's type fingerprint
+        fp = _fingerprint
         try:
-            entry, model, n, n_diag = object.__getattribute__(self, "_step_entry")
+            q_d, qd_d, qdd_d = reference
+            fast = fp(q_meas) == _FP_VEC and fp(qd_meas) == _FP_VEC and fp(q_d) == _FP_VEC and fp(qd_d) == _FP_VEC \
+                and fp(qdd_d) == _FP_VEC and fp(state) == _FP_VEC
+        except (TypeError, ValueError):  # not a triple, or a value numba has no type for
+            fast = False
+        if fast:
+            q, qd, st = q_meas, qd_meas, state
+        else:
+            if type(q_meas) in _SEQ:
+                out = self._step_lists(t, q_meas, qd_meas, reference, state)
+                if out is not None:
+                    return out
+            q, qd, q_d, qd_d, qdd_d = self._args(q_meas, qd_meas, reference)
+            st = state
+            if type(st) is not np.ndarray or fp(st) != _FP_VEC:
+                st = np.ascontiguousarray(state, dtype=np.float64)
+                if st.ndim != 1:
+                    raise ValueError(f"{type(self).__name__}.step: state must be the float array of shape "
+                                     f"({self.state_size},) that init() or step() returned, got shape {st.shape}")
+        t = float(t)
+        try:
+            entry, model, n, n_diag, size = self._step_entry
         except AttributeError:
-            entry, model, n, n_diag = self._find_entry(float(t), q, qd, q_d, qd_d, qdd_d, st)
-        u, new_state, diag, code = entry(model, n, n_diag, float(t), q, qd, q_d, qd_d, qdd_d, st)
+            entry, model, n, n_diag, size = self._find_entry(t, q, qd, q_d, qd_d, qdd_d, st)
+        u = np.empty(n)
+        new_state = np.empty(size)
+        diag = np.empty((n_diag, n))
+        code = entry(model, t, q, qd, q_d, qd_d, qdd_d, st, new_state, u, diag)
         if code == 0:
             return u, new_state, diag
         name = type(self).__name__
@@ -266,7 +349,5 @@ class Controller(ABC):
         if code == 3:
             raise ValueError(f"{name}.step: state must be the float array of shape ({self.state_size},) that init() "
                              f"or step() returned, got shape {st.shape}")
-        if code == 2:
-            raise ValueError(f"{name}.step: t, q_meas, qd_meas, the reference and the state must be finite "
-                             f"(got t = {t}, q_meas = {fmt(q)}, qd_meas = {fmt(qd)})")
-        return u, new_state, diag
+        raise ValueError(f"{name}.step: t, q_meas, qd_meas, the reference and the state must be finite "
+                         f"(got t = {t}, q_meas = {fmt(q)}, qd_meas = {fmt(qd)})")
