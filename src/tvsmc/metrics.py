@@ -15,6 +15,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from ._jit import jit
 from ._validation import as_float_array, require
 
 __all__ = [
@@ -197,3 +198,122 @@ def total_variation(x) -> np.ndarray:
 
 def _total_variation(x):
     return np.sum(np.abs(np.diff(x, axis=0)), axis=0)
+
+
+# --------------------------------------------------------------------------- compiled
+# The batch's metrics, computed in the compiled, GIL-free part of a member's run (issue 19):
+# the same definitions as the NumPy functions above (tested against them on the same recorded
+# signals in tests/test_metrics_compiled.py), on trusted simulator arrays.
+
+#: Rows of :func:`run_metrics`' output, in order (the names of ``tvsmc.sim.result.METRIC_NAMES``).
+RUN_METRIC_ROWS = ("iae", "itae", "settling_time", "peak_torque", "sigma0", "final_error", "chattering")
+
+
+@jit
+def run_metrics(t, q, q_d, u, diag, sigma_row, T, fraction, out):
+    """Per-joint metrics of a finished run, in compiled code (no GIL held): fills ``out``.
+
+    Parameters
+    ----------
+    t : ndarray, shape (R,)
+        Sample times, strictly increasing, R >= 1.
+    q, q_d : ndarray, shape (R, n)
+        True and reference angles; e = q - q_d.
+    u : ndarray, shape (R, n)
+        Applied torque.
+    diag : ndarray, shape (R, n_diag, n)
+        The law's diagnostics; row ``sigma_row`` is sigma (``-1``: the law has none: NaN).
+    T : float
+        Horizon of IAE and ITAE (the run's end if shorter).
+    fraction : float
+        Settling band as a fraction of |e(0)|.
+    out : ndarray, shape (7, n)
+        Rows :data:`RUN_METRIC_ROWS`, the definitions of
+        :func:`tvsmc.sim.result.result_metrics`: trapezoidal IAE and ITAE on [t0, T] with e
+        interpolated linearly at T (as :func:`iae`), :func:`settling_time` into
+        ``fraction`` |e(0)|, :func:`peak` of u, |sigma(0)|, |e(end)|, :func:`total_variation`
+        of u per second of run.
+    """
+    R, n = q.shape
+    Tm = min(T, t[R - 1])
+    duration = t[R - 1] - t[0]
+    if duration == 0.0:
+        duration = 1.0
+    # the samples kept by _truncate: t < Tm, then Tm itself
+    m = 0
+    while m < R and t[m] < Tm:
+        m += 1
+    for j in range(n):
+        # IAE and ITAE: trapezoid over (t[0..m-1], Tm) of |e| and t |e|
+        eT = _interp_at(Tm, t, q, q_d, j)  # np.interp(Tm, t, e[:, j])
+        iae = 0.0
+        itae = 0.0
+        if m == 0:
+            prev_t = Tm
+            prev_a = abs(eT)
+        else:
+            prev_t = t[0]
+            prev_a = abs(q[0, j] - q_d[0, j])
+            for k in range(1, m):
+                tk = t[k]
+                ak = abs(q[k, j] - q_d[k, j])
+                dt = tk - prev_t
+                iae += dt * (ak + prev_a) / 2.0
+                itae += dt * (tk * ak + prev_t * prev_a) / 2.0
+                prev_t, prev_a = tk, ak
+            aT = abs(eT)
+            dt = Tm - prev_t
+            iae += dt * (aT + prev_a) / 2.0
+            itae += dt * (Tm * aT + prev_t * prev_a) / 2.0
+        out[0, j] = iae
+        out[1, j] = itae
+        # settling time into fraction |e(0)|: the last sample outside the band
+        band = fraction * abs(q[0, j] - q_d[0, j])
+        last = -1
+        for k in range(R - 1, -1, -1):
+            if abs(q[k, j] - q_d[k, j]) > band:
+                last = k
+                break
+        if last < 0:
+            out[2, j] = t[0]
+        elif last == R - 1:
+            out[2, j] = np.inf
+        else:
+            a0 = abs(q[last, j] - q_d[last, j])
+            a1 = abs(q[last + 1, j] - q_d[last + 1, j])
+            frac = (a0 - band) / (a0 - a1) if a0 != a1 else 1.0
+            out[2, j] = t[last] + frac * (t[last + 1] - t[last])
+        # peak torque and chattering (total variation of u per second)
+        pk = abs(u[0, j])
+        tv = 0.0
+        for k in range(1, R):
+            a = abs(u[k, j])
+            if a > pk:
+                pk = a
+            tv += abs(u[k, j] - u[k - 1, j])
+        out[3, j] = pk
+        out[4, j] = abs(diag[0, sigma_row, j]) if sigma_row >= 0 else np.nan
+        out[5, j] = abs(q[R - 1, j] - q_d[R - 1, j])
+        out[6, j] = tv / duration
+
+
+@jit
+def _interp_at(x, t, q, q_d, j):
+    """np.interp(x, t, e[:, j]) for t[0] <= x <= t[-1], e = q - q_d (numpy's formula)."""
+    R = t.size
+    if x >= t[R - 1]:
+        return q[R - 1, j] - q_d[R - 1, j]
+    if x <= t[0]:
+        return q[0, j] - q_d[0, j]
+    lo = 0
+    hi = R - 1
+    while hi - lo > 1:  # t[lo] <= x < t[hi]
+        mid = (lo + hi) // 2
+        if t[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    y0 = q[lo, j] - q_d[lo, j]
+    y1 = q[hi, j] - q_d[hi, j]
+    slope = (y1 - y0) / (t[hi] - t[lo])
+    return slope * (x - t[lo]) + y0

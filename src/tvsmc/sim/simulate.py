@@ -12,13 +12,14 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .._params import params_eq, params_hash
+from ..metrics import RUN_METRIC_ROWS, run_metrics
 from .._validation import as_float_array, require, require_int
 from ..control.base import Controller
 from ..hardware import Hardware
 from ..plants.base import Manipulator, check_mass_matrix
 from ..trajectories import Reference
 from .kernel import Status, run_closed_loop
-from .result import SimulationResult, result_metrics
+from .result import SimulationResult
 
 __all__ = ["SimulationConfig", "Experiment", "BatchResult", "simulate", "simulate_batch"]
 
@@ -261,9 +262,13 @@ class BatchResult:
 def _member(ex: Experiment, keep: str, record_every: int, T: float) -> BatchResult:
     try:
         status, message, rec, q_d = _run(ex, 1, reuse=True)
-        names = ex.controller.diag_names
-        sigma = rec["diag"][:, names.index("sigma")] if "sigma" in names else None
-        mets = result_metrics(rec["t"], rec["q"] - q_d, rec["u"], sigma, T) if status == Status.OK else None
+        mets = None
+        if status == Status.OK:  # tvsmc.sim.result.result_metrics, compiled: the GIL is free meanwhile
+            names = ex.controller.diag_names
+            out = np.empty((len(RUN_METRIC_ROWS), ex.plant.n))
+            run_metrics(rec["t"], rec["q"], q_d, rec["u"], rec["diag"], names.index("sigma") if "sigma" in names else -1,
+                        float(T), 0.05, out)
+            mets = dict(zip(RUN_METRIC_ROWS, out))
         res = _to_result(ex, status, message, rec, q_d, record_every, copy=True) if keep == "trajectories" else None
         return BatchResult(ex.label, status, mets, res, message)
     except Exception as exc:  # a failed member must not lose the others' results
