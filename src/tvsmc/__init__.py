@@ -39,6 +39,9 @@ _EXPORTS = {
     "Experiment": "sim",
     "SimulationResult": "sim",
     "BatchResult": "sim",
+    "Controller": "control",
+    "register": "_registry",
+    "param": "_registry",
     "simulate": "sim",
     "simulate_batch": "sim",
 }
