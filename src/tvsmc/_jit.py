@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import pickle
 from pathlib import Path
 
 import numba
@@ -104,6 +105,22 @@ class _PackageCacheImpl(CompileResultCacheImpl):
 
 class _PackageCache(FunctionCache):
     _impl_class = _PackageCacheImpl
+
+    def __init__(self, py_func):
+        super().__init__(py_func)
+        load = self._cache_file._load_index
+
+        def _load_index():
+            # The index pickles the signature of every entry; one compiled for a plug-in
+            # component names the plug-in's module, which another process sharing the cache
+            # may not have (ModuleNotFoundError while unpickling): there the index reads as
+            # empty, a miss, never an error (the entry is rewritten without the plug-in's).
+            try:
+                return load()
+            except (ImportError, AttributeError, EOFError, pickle.UnpicklingError):
+                return {}
+
+        self._cache_file._load_index = _load_index
 
     def _index_key(self, sig, codegen):
         # a component registered from outside the package (a user's own law in their module) is

@@ -56,7 +56,11 @@ def tree_work(n):
 
 
 # ---------------------------------------------------------------------- spatial helpers
-@jit(inline="always", fastmath=_FM)
+# The small helpers below are plain compiled functions, not inlined in numba's IR: LLVM inlines
+# them anyway (same run time), and numba no longer types a copy of each at every call site, which
+# halves the compile time of tree_accel and tree_regressor (benchmarks/bench_compile.py). The
+# recursions that call them (_forward_pass, ...) stay inlined (IR inlining of those is faster).
+@jit(fastmath=_FM)
 def _motion_to_child(W, i, w0, w1, w2, v0, v1, v2):
     """Motion [w; v] of the parent's frame, expressed in frame i."""
     px, py, pz = W[i, _P], W[i, _P + 1], W[i, _P + 2]
@@ -70,7 +74,7 @@ def _motion_to_child(W, i, w0, w1, w2, v0, v1, v2):
             r00 * u0 + r10 * u1 + r20 * u2, r01 * u0 + r11 * u1 + r21 * u2, r02 * u0 + r12 * u1 + r22 * u2)
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(fastmath=_FM)
 def _force_to_parent(W, i, n0, n1, n2, f0, f1, f2):
     """Force [n; f] in frame i, expressed in its parent's frame."""
     r00, r01, r02 = W[i, 0], W[i, 1], W[i, 2]
@@ -85,7 +89,7 @@ def _force_to_parent(W, i, n0, n1, n2, f0, f1, f2):
             r20 * n0 + r21 * n1 + r22 * n2 + px * g1 - py * g0, g0, g1, g2)
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(fastmath=_FM)
 def _inertia_apply(pi, i, w0, w1, w2, u0, u1, u2):
     """Spatial inertia of body i (parameters ``pi[i]``) times the motion [w; u]."""
     m, hx, hy, hz = pi[i, 0], pi[i, 1], pi[i, 2], pi[i, 3]
@@ -98,7 +102,7 @@ def _inertia_apply(pi, i, w0, w1, w2, u0, u1, u2):
             m * u2 + w0 * hy - w1 * hx)
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(fastmath=_FM)
 def _cross_force(w0, w1, w2, v0, v1, v2, n0, n1, n2, f0, f1, f2):
     """``[w; v] x* [n; f] = [w x n + v x f; w x f]``."""
     return (w1 * n2 - w2 * n1 + v1 * f2 - v2 * f1,
@@ -107,7 +111,7 @@ def _cross_force(w0, w1, w2, v0, v1, v2, n0, n1, n2, f0, f1, f2):
             w1 * f2 - w2 * f1, w2 * f0 - w0 * f2, w0 * f1 - w1 * f0)
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(fastmath=_FM)
 def _cross_motion(w0, w1, w2, v0, v1, v2, x0, x1, x2, y0, y1, y2):
     """``[w; v] x [x; y] = [w x x; w x y + v x x]``."""
     return (w1 * x2 - w2 * x1, w2 * x0 - w0 * x2, w0 * x1 - w1 * x0,
@@ -116,7 +120,7 @@ def _cross_motion(w0, w1, w2, v0, v1, v2, x0, x1, x2, y0, y1, y2):
             w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0)
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(fastmath=_FM)
 def _axis(model, i):
     """Motion subspace S_i = [a; 0] (revolute) or [0; a] (prismatic), in frame i."""
     a0, a1, a2 = model.axis[i, 0], model.axis[i, 1], model.axis[i, 2]
@@ -414,7 +418,7 @@ def tree_accel(model, W, q, qd, tau, out):
 
 
 # ---------------------------------------------------------------------- regressor
-@jit(inline="always", fastmath=_FM)
+@jit(fastmath=_FM)
 def _project(t0, t1, t2, t3, t4, t5, w0, w1, w2, u0, u1, u2):
     """``t . (I W)`` as a linear form in the 10 parameters (a 10-tuple of coefficients).
 
