@@ -142,13 +142,15 @@ def build_parser() -> argparse.ArgumentParser:
     _cli_compare.add_commands(sub)
     from . import _cli_sweep  # sweep, tune
     _cli_sweep.add_commands(sub)
+    from . import _cli_warm  # issue 19: warm the disk cache
+    _cli_warm.add_commands(sub)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
-    commands = {"design", "reproduce", "simulate", "scenarios", "compare", "sweep", "tune", "codegen"}
+    commands = {"design", "reproduce", "simulate", "scenarios", "compare", "sweep", "tune", "codegen", "warm"}
     try:
         if argv and argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version") \
                 and not commands & set(argv):

@@ -1,0 +1,68 @@
+"""``tvsmc warm`` / :func:`tvsmc.warm.warm`: after it, the same parts run without compiling.
+
+Checked in fresh interpreters with an empty ``NUMBA_CACHE_DIR``: warm the ``step`` scenario,
+then a new process runs the scenario's full 1 s case and numba's own counters of the loop
+(``run_closed_loop.stats``) show cache hits and no miss; a second ``warm`` returns at once (its
+stamp); a name that is not a built-in is a one-line error with exit status 2.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from tvsmc.cli import main
+from tvsmc.warm import jobs
+
+
+def _py(code: str, cache) -> str:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=1200)
+    assert p.returncode == 0, p.stderr
+    return p.stdout.strip().splitlines()[-1]
+
+
+def test_distinct_combinations_of_the_builtins():
+    # step: REA-GSMC and TVSMC are one law type (the forcing is data): one combination
+    todo, skipped = jobs(["step"])
+    assert [(n, i) for n, i, _ in todo] == [("step", 0)] and skipped == []
+    # compare: nine laws, the two GSMC cases share a type: eight combinations, one per law type
+    todo, _ = jobs(["compare"])
+    assert len(todo) == 8 and len({label for _, _, label in todo}) == 8
+
+
+def test_warm_then_a_new_process_compiles_nothing(tmp_path):
+    out = json.loads(_py("import json; from tvsmc.warm import warm; print(json.dumps(warm(['step'], workers=1)))",
+                         tmp_path))
+    assert out["combinations"] == 1 and not out["already_warm"]
+    again = json.loads(_py("import json; from tvsmc.warm import warm; print(json.dumps(warm(['step'], workers=1)))",
+                           tmp_path))
+    assert again["already_warm"] and again["combinations"] == 0
+    stats = _py(
+        "import json\n"
+        "from tvsmc import scenarios, simulate\n"
+        "from tvsmc.sim.kernel import run_closed_loop\n"
+        "res = simulate(scenarios.load('step').cases[1].experiment)\n"
+        "s = run_closed_loop.stats\n"
+        "print(json.dumps([str(res.status), sum(s.cache_hits.values()), sum(s.cache_misses.values()), res.t.size]))",
+        tmp_path)
+    status, hits, misses, size = json.loads(stats)
+    assert status == "ok" and size > 12000     # the full run, not the warm-up's four periods
+    assert hits >= 1 and misses == 0
+
+
+def test_unknown_name_is_a_named_error(capsys):
+    assert main(["warm", "no_such_scenario"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("tvsmc: error: warm: scenario 'no_such_scenario' is invalid: must be one of")
+    assert "\n" not in err
+
+
+@pytest.mark.parametrize("workers", ["0", "-1"])
+def test_bad_workers_is_a_named_error(capsys, workers):
+    assert main(["warm", "step", "--workers", workers]) == 2
+    assert "workers = " in capsys.readouterr().err
