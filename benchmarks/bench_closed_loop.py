@@ -54,7 +54,7 @@ TARGET_SIM_MS = 9.6           # (a) one 1 s run: no slower than before the compo
 GOAL_SIM_MS = 5.0             # (a) the goal of issue 11
 TARGET_COLD_S = 5.0           # (e) first simulate in a fresh process (compile)
 TARGET_WARM_S = 0.1           # (e) first simulate in a new process with the cache
-TARGET_BATCH_RATE = 2.0e6     # (b) control periods / s with 2 workers
+TARGET_BATCH_RATE = 5.0e6     # (b) control periods / s with 2 workers (issue 19; 2 M/s in issue 11)
 TARGET_STEP_US = 2.0           # (c) one controller step from Python (issue 19; 5 us in issue 11)
 TARGET_SPEEDUP = 100.0        # (d) compiled vs per-step NumPy
 PAPER_BUDGET_US = 81.92       # the paper's control period
@@ -88,9 +88,9 @@ def kernel_args(ex: Experiment):
     R = q_d.shape[0]
     rec = (np.empty(R), np.empty((R, n)), np.empty((R, n)), np.empty((R, n)), np.empty((R, n)),
            np.empty((R, n)), np.empty((R, n)), np.empty((R, 3, n)))
-    sensor, actuator, delay, disturbance = ex.hardware.compiled()
+    sensor, actuator, delay, disturbance = ex.hardware.compiled(n)
     return (cfg.Ts, cfg.substeps, cfg.q0, cfg.qd0, q_d, qd_d, qdd_d, ext, ex.plant.compiled(), ex.controller.compiled(),
-            sensor, delay, actuator, disturbance, cfg.state_bound, 1) + rec
+            sensor, delay, actuator, disturbance, cfg.integrator.compiled(), cfg.state_bound, 1) + rec
 
 
 def bench_single(ex: Experiment, repeats: int) -> dict:
@@ -167,9 +167,14 @@ def bench_batch(exps: list[Experiment], repeats: int) -> dict:
         out[f"f{w}"] = periods / med
     # metrics of one member (runs under the GIL in simulate_batch)
     a = allargs[0]
-    t, q, u, diag = a[16], a[17], a[22], a[23]
+    t, q, u, diag = a[17], a[18], a[23], a[24]
     e = q - a[4]
     out["metrics_ms"] = median_time(lambda: result_metrics(t, e, u, diag[:, 1], 1.0), repeats * 3)[0] * 1e3
+    # the same metrics compiled (what simulate_batch runs now, without the GIL)
+    from tvsmc.metrics import RUN_METRIC_ROWS, run_metrics
+    buf = np.empty((len(RUN_METRIC_ROWS), q.shape[1]))
+    out["metrics_compiled_ms"] = median_time(lambda: run_metrics(t, q, a[4], u, diag, 1, 1.0, 0.05, buf),
+                                             repeats * 3)[0] * 1e3
     return out
 
 
@@ -425,8 +430,12 @@ def main(argv=None) -> int:
                  f"batch w1 / this = {b['w1'] / b['k1'] * 100:.0f} %", ""))
     rows.append(("    bare kernels, 2 threads, fresh arrays", f"{b['f2'] / 1e6:8.2f} M/s", f"ratio 2/1 = {b['f2'] / b['f1']:.2f}", ""))
     rows.append(("    bare kernels, 1 thread, fresh arrays", f"{b['f1'] / 1e6:8.2f} M/s", "", ""))
-    rows.append(("    result_metrics per member (holds GIL)", f"{b['metrics_ms']:8.3f} ms",
-                 f"{b['metrics_ms'] / (a['kernel'] * 1e3) * 100:.0f} % of one kernel run", ""))
+    rows.append(("    batch w2 / bare kernels k2 (overhead left)", f"{b['w2'] / b['k2'] * 100:8.0f} %",
+                 "100 % = the batch costs what its kernels cost", ""))
+    rows.append(("    result_metrics (NumPy) per member", f"{b['metrics_ms']:8.3f} ms",
+                 f"{b['metrics_ms'] / (a['kernel'] * 1e3) * 100:.0f} % of one kernel run (no longer in the batch)", ""))
+    rows.append(("    run_metrics (compiled, GIL free) per member", f"{b['metrics_compiled_ms']:8.3f} ms",
+                 f"{b['metrics_compiled_ms'] / (a['kernel'] * 1e3) * 100:.0f} % of one kernel run", ""))
     rows.append(("(c) ctl.step from Python, %d calls" % c["calls"], f"{c['median'] * 1e6:8.2f} us",
                  f"<= {TARGET_STEP_US:g} us", verdict(c["median"] * 1e6 <= TARGET_STEP_US)))
     rows.append(("    95th percentile of batch means", f"{c['p95'] * 1e6:8.2f} us",
