@@ -63,7 +63,7 @@ PAPER_BUDGET_US = 81.92       # the paper's control period
 def paper_experiment(payload: float = 0.2, tf: float = 0.8, tn: float = 0.4, T: float = 1.0,
                      model_payload: float = 0.2) -> Experiment:
     """The paper's step experiment: true payload ``payload``, controller model ``model_payload``."""
-    ctl = SlidingModeController(TwoLinkArm(payload=model_payload), "time_varying", tf=tf, tn=tn)
+    ctl = SlidingModeController.paper(TwoLinkArm(payload=model_payload), "time_varying", tf=tf, tn=tn)
     cfg = SimulationConfig() if T == 1.0 else SimulationConfig(T=T)
     return Experiment(TwoLinkArm(payload=payload), ctl, StepReference([-math.pi / 2 + 1, 1.0]), config=cfg)
 
@@ -180,7 +180,7 @@ def bench_batch(exps: list[Experiment], repeats: int) -> dict:
 
 # ----------------------------------------------------------------------------- (c)
 def bench_step(n_calls: int) -> dict:
-    ctl = SlidingModeController(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4)
+    ctl = SlidingModeController.paper(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4)
     q = np.array([-math.pi / 2, 0.0])
     qd = np.zeros(2)
     ref = (np.array([-math.pi / 2 + 1, 1.0]), np.zeros(2), np.zeros(2))
@@ -255,20 +255,21 @@ def numpy_closed_loop(ex: Experiment) -> np.ndarray:
     """
     cfg, hw, ctl = ex.config, ex.hardware, ex.controller
     plant, model = ex.plant, ctl.model
-    assert cfg.substeps == 1 and hw.velocity == "tachometer" and hw.torque_limit is not None
+    sen, act, dis = hw.sensor, hw.actuator, hw.disturbance   # the registry's hardware components
+    assert cfg.substeps == 1 and sen.velocity == "tachometer" and act.torque_limit is not None
     Ts, N = cfg.Ts, cfg.n_periods
     t_grid = np.arange(N) * Ts
     q_d, qd_d, qdd_d = ex.reference.sample(t_grid)
-    delta = 2.0 * math.pi / hw.counts_per_rev
-    clock = 1.0 / hw.tach_clock_hz
-    lim = hw.torque_limit
-    lsb = lim / 2.0 ** (hw.dac_bits - 1)
-    top = 2.0 ** (hw.dac_bits - 1)
-    Fc, Fv, vs = hw.coulomb, hw.viscous, hw.friction_velocity
+    delta = 2.0 * math.pi / sen.counts_per_rev
+    clock = 1.0 / sen.tach_clock_hz
+    lim = act.torque_limit
+    lsb = lim / 2.0 ** (act.dac_bits - 1)
+    top = 2.0 ** (act.dac_bits - 1)
+    Fc, Fv, vs = dis.coulomb, dis.viscous, dis.friction_velocity
     c, K, D, phi, P, p_hat = ctl.c, ctl.K, ctl.D, ctl.phi, ctl.P, model.parameters
     q0 = cfg.q0.copy()
     q, qd = cfg.q0.copy(), cfg.qd0.copy()
-    tachs = [_Tach(q0[i], delta, clock, hw.tach_timeout) for i in range(2)]
+    tachs = [_Tach(q0[i], delta, clock, sen.tach_timeout) for i in range(2)]
 
     def qdd(qs, vs_, u):   # true plant with friction (part of the disturbance d)
         return plant.accel(qs, vs_, u - (Fc * np.tanh(vs_ / vs) + Fv * vs_))
@@ -336,7 +337,7 @@ t0 = time.perf_counter()
 import tvsmc
 from tvsmc import Experiment, SlidingModeController, StepReference, TwoLinkArm, simulate
 t1 = time.perf_counter()
-ex = Experiment(TwoLinkArm(payload=0.2), SlidingModeController(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4),
+ex = Experiment(TwoLinkArm(payload=0.2), SlidingModeController.paper(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4),
                 StepReference([-math.pi / 2 + 1, 1.0]))
 t2 = time.perf_counter()
 r = simulate(ex)
