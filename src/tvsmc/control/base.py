@@ -43,6 +43,7 @@ _F64 = np.dtype(np.float64)
 #: numba's type fingerprint of a writable, C-contiguous 1-D float64 array (checked in C, about
 #: a third of the time of the equivalent attribute checks in Python)
 _FP_VEC = _fingerprint(np.empty(2))
+_FP_SIX = _fingerprint((np.empty(2),) * 6)  # the same for a tuple of six such arrays
 _ENTRIES = ("_step_entry", "_flat_entry")  # per-process machine-code entries: never pickled
 _SEQ = (list, tuple)
 
@@ -333,12 +334,11 @@ class Controller(ABC):
         diag : ndarray, shape (len(diag_names), n)
         """
         # the common case (six writable float64 C vectors) checked in C by numba's type fingerprint
-        fp = _fingerprint
+        # of the six as one tuple (one call: a sixth of the cost of six)
         try:
             q_d, qd_d, qdd_d = reference
-            fast = fp(q_meas) == _FP_VEC and fp(qd_meas) == _FP_VEC and fp(q_d) == _FP_VEC and fp(qd_d) == _FP_VEC \
-                and fp(qdd_d) == _FP_VEC and fp(state) == _FP_VEC
-        except (TypeError, ValueError):  # not a triple, or a value numba has no type for
+            fast = _fingerprint((q_meas, qd_meas, q_d, qd_d, qdd_d, state)) == _FP_SIX
+        except (TypeError, ValueError, NotImplementedError):  # not a triple, or a value numba has no type for
             fast = False
         if fast:
             q, qd, st = q_meas, qd_meas, state
@@ -349,7 +349,7 @@ class Controller(ABC):
                     return out
             q, qd, q_d, qd_d, qdd_d = self._args(q_meas, qd_meas, reference)
             st = state
-            if type(st) is not np.ndarray or fp(st) != _FP_VEC:
+            if type(st) is not np.ndarray or _fingerprint(st) != _FP_VEC:
                 st = np.ascontiguousarray(state, dtype=np.float64)
                 if st.ndim != 1:
                     raise ValueError(f"{type(self).__name__}.step: state must be the float array of shape "

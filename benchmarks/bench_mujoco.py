@@ -1,0 +1,154 @@
+"""tvsmc's closed loop against MuJoCo's own RK4 rollout of the same URDF's physics (issue 19 items 4, 5).
+
+For the UR5 of example-robot-data and the paper's two-link arm (``tvsmc.plants.urdf.TWO_LINK_URDF``):
+
+* **MuJoCo**: the URDF with its meshes removed (``<visual>`` and ``<collision>`` dropped, no
+  contacts), ``opt.integrator = RK4``, ``opt.timestep`` = the paper's control period
+  (0.08192 ms), no joint damping or armature; ``mujoco.rollout.rollout`` (C, one thread) over
+  12,209 steps from rest with zero applied torque: the physics alone, no control;
+* **tvsmc**: the whole 1 s closed loop at the same period, RK4 with one sub-step:
+  UR5 as ``benchmarks/bench_tree.py`` (a) (TVSMC GSMC with the payload regressor, ideal hardware);
+  two-link as ``bench_closed_loop.py`` (a) (the paper's step experiment, paper hardware).
+
+Both run in this process, interleaved, timed in process CPU seconds (``time.process_time``: on a
+shared machine the time spent waiting for a core is left out). Targets: UR5 <= 35 ms and MuJoCo /
+tvsmc >= 3; two-link <= 5 ms and >= 15.
+
+Run from the repository root (needs the ``bench`` and ``urdf`` extras)::
+
+    PYTHONPATH=src python benchmarks/bench_mujoco.py [--repeats 7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import math
+import os
+import statistics
+import sys
+import time
+import xml.etree.ElementTree as ET
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from tvsmc import (Experiment, Hardware, SimulationConfig, SlidingModeController, StepReference, TwoLinkArm,
+                   simulate)
+from tvsmc.plants.urdf import TWO_LINK_URDF, from_urdf
+
+TS = 0.08192e-3
+N = int(math.ceil(1.0 / TS - 1e-9)) + 1   # 12,209 periods, as SimulationConfig(T=1)
+TARGETS = {"ur5": (35.0, 3.0), "two-link": (5.0, 15.0)}
+
+
+def ur5_path() -> str:
+    dist = importlib.metadata.distribution("example-robot-data")
+    return str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"))
+
+
+def mujoco_model(urdf: str) -> mujoco.MjModel:
+    """The URDF's kinematics and inertias in MuJoCo, without meshes or contacts, RK4 at TS."""
+    root = ET.parse(urdf).getroot()
+    for link in root.iter("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                link.remove(el)
+    ext = ET.SubElement(root, "mujoco")
+    ET.SubElement(ext, "compiler", discardvisual="true", fusestatic="false", balanceinertia="false")
+    m = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
+    m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    m.opt.timestep = TS
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    m.dof_damping[:] = 0.0
+    m.dof_armature[:] = 0.0
+    m.dof_frictionloss[:] = 0.0
+    return m
+
+
+def mujoco_rollout(m: mujoco.MjModel, q0: np.ndarray):
+    d = mujoco.MjData(m)
+    d.qpos[:] = q0
+    state = np.empty((1, mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    mujoco.mj_getState(m, d, state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    return lambda: rollout.rollout(m, d, state, nstep=N)
+
+
+def agreement(m: mujoco.MjModel, urdf: str, q0: np.ndarray, steps: int = 1220) -> float:
+    """max |q_MuJoCo - q_tvsmc| [rad] of the unforced motion from rest at q0 over ``steps`` RK4 steps.
+
+    tvsmc's side: the URDF through ``from_urdf`` (no payload), ``tvsmc.sim.integrators.integrate``
+    with RK4 and no friction. Same ODE, same method, same step: round-off apart, the same numbers
+    (this checks that both sides simulate the same physics).
+    """
+    from tvsmc.sim.integrators import RK4, integrate
+
+    frame = "tool0" if "ur5" in urdf else "tip"
+    plant = from_urdf(urdf, payload_frame=frame, payload=0.0)
+    no_friction = Hardware.ideal(plant.n).compiled(plant.n)[3]
+    d = mujoco.MjData(m)
+    d.qpos[:] = q0
+    state = np.empty((1, mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    mujoco.mj_getState(m, d, state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    traj = rollout.rollout(m, d, state, nstep=steps)[0][0]
+    q_mj = traj[-1, 1:1 + m.nq]
+    q_ours = integrate(RK4().compiled(), plant.compiled(), no_friction, np.array(q0, dtype=float), np.zeros(plant.n),
+                       np.zeros(plant.n), TS, steps)[0]
+    return float(np.max(np.abs(q_mj - q_ours)))
+
+
+def ur5_experiment() -> Experiment:
+    q0 = np.array([0.0, -1.2, 1.4, -1.6, -1.57, 0.0])
+    plant = from_urdf(ur5_path(), payload_frame="tool0", payload=3.0, payload_com=(0.0, 0.0, 0.05))
+    ctl = SlidingModeController(plant.with_payload(2.0), "time_varying", P={"payload.m": 1.5}, c=10.0, tf=0.4,
+                                tn=0.2, K=20.0, D=1.0, phi=0.05)
+    return Experiment(plant, ctl, StepReference(q0 + 0.3), hardware=Hardware.ideal(6),
+                      config=SimulationConfig(T=1.0, q0=q0, qd0=np.zeros(6)))
+
+
+def two_link_experiment() -> Experiment:
+    ctl = SlidingModeController.paper(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4)
+    return Experiment(TwoLinkArm(payload=0.2), ctl, StepReference([-math.pi / 2 + 1, 1.0]))
+
+
+def cpu_times(fns: dict, repeats: int) -> dict:
+    for fn in fns.values():
+        fn(), fn()
+    ts = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            c0 = time.process_time()
+            fn()
+            ts[k].append(time.process_time() - c0)
+    return ts
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    args = ap.parse_args(argv)
+    print(f"tvsmc vs MuJoCo {mujoco.__version__}: cpus {os.cpu_count()}, load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}; {N} steps of {TS * 1e3:g} ms, process CPU medians")
+    rows = []
+    for name, ex, urdf in (("ur5", ur5_experiment(), ur5_path()), ("two-link", two_link_experiment(), str(TWO_LINK_URDF))):
+        m = mujoco_model(urdf)
+        assert m.nv == ex.plant.n, (m.nv, ex.plant.n)
+        res = simulate(ex)
+        assert res.ok, res.status
+        dq = agreement(m, urdf, ex.config.q0)
+        ts = cpu_times({"tvsmc": lambda ex=ex: simulate(ex), "mujoco": mujoco_rollout(m, ex.config.q0)}, args.repeats)
+        ours, theirs = statistics.median(ts["tvsmc"]) * 1e3, statistics.median(ts["mujoco"]) * 1e3
+        ratio = statistics.median(b / a for a, b in zip(ts["tvsmc"], ts["mujoco"]))
+        rows.append((name, ours, theirs, ratio, dq))
+    print(f"{'arm':<9} {'tvsmc loop ms':>13} {'MuJoCo physics ms':>17} {'MuJoCo/tvsmc':>12} {'max dq 0.1 s':>12}  targets")
+    for name, ours, theirs, ratio, dq in rows:
+        t_ms, t_ratio = TARGETS[name]
+        print(f"{name:<9} {ours:13.2f} {theirs:17.2f} {ratio:12.2f} {dq:12.1e}  <= {t_ms:g} ms: "
+              f"{'PASS' if ours <= t_ms else 'MISS'}, >= {t_ratio:g}x: {'PASS' if ratio >= t_ratio else 'MISS'}")
+    print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
