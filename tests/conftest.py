@@ -31,7 +31,7 @@ def pytest_configure(config):
     from tvsmc.warm import warm
 
     t0 = time.perf_counter()
-    out = warm(workers=os.cpu_count() or 1)
+    out = warm(workers=os.cpu_count() or 1, step=False)  # the tests step two-link laws only: their workers compile those
     if not out["already_warm"]:
         print(f"\ntvsmc: warmed the numba cache: {out['combinations']} combinations in "
               f"{time.perf_counter() - t0:.0f} s", flush=True)

@@ -24,6 +24,7 @@ def add_commands(sub) -> None:
     w.add_argument("names", nargs="*", metavar="NAME", help="built-in scenarios or comparisons (default: all)")
     w.add_argument("--workers", type=int, default=None, help="processes (default: the number of CPUs)")
     w.add_argument("--force", action="store_true", help="compile even if these sources were warmed already")
+    w.add_argument("--no-step", action="store_true", help="skip the laws' Python step (Controller.step)")
     w.add_argument("--json", action="store_true", help="print one JSON object")
     w.set_defaults(func=_cmd_warm)
 
@@ -32,7 +33,7 @@ def _cmd_warm(args: argparse.Namespace) -> int:
     from .warm import warm
 
     say = None if args.json else (lambda line: print(line, flush=True))
-    out = warm(args.names or None, workers=args.workers, force=args.force, progress=say)
+    out = warm(args.names or None, workers=args.workers, force=args.force, progress=say, step=not args.no_step)
     if args.json:
         print(json.dumps(out))
     elif out["already_warm"]:

@@ -101,8 +101,8 @@ def _scenario(name: str):
     return parse_scenario(_scenario_doc(name), source=f"{name}.toml")
 
 
-def _run_job(name: str, index: int) -> tuple[str, int, float]:
-    """Compile (or load) one combination: simulate, batch metrics and the Python step."""
+def _run_job(name: str, index: int, step: bool = True) -> tuple[str, int, float]:
+    """Compile (or load) one combination: simulate, batch metrics and (``step``) the Python step."""
     import numpy as np
 
     from .sim import simulate, simulate_batch
@@ -111,6 +111,8 @@ def _run_job(name: str, index: int) -> tuple[str, int, float]:
     ex = _short(_scenario(name).cases[index].experiment)
     res = simulate(ex)
     simulate_batch([ex], workers=1, T=ex.config.T)
+    if not step:
+        return name, index, time.perf_counter() - t0
     ctl = ex.controller
     z = np.zeros(ex.plant.n)
     ref = (np.ascontiguousarray(res.q_d[0]), z, z)
@@ -133,7 +135,7 @@ def stamp_path(names: list[str] | None = None) -> Path:
 
 
 def warm(names: list[str] | None = None, workers: int | None = None, force: bool = False,
-         progress: Callable[[str], None] | None = None) -> dict:
+         progress: Callable[[str], None] | None = None, step: bool = True) -> dict:
     """Compile the loop for every distinct component combination of the built-ins, in parallel.
 
     Parameters
@@ -146,6 +148,8 @@ def warm(names: list[str] | None = None, workers: int | None = None, force: bool
         Run even if the stamp says these sources were warmed already.
     progress : callable, optional
         Called with one line of text per finished combination.
+    step : bool
+        Also compile each law's Python step (:meth:`tvsmc.control.base.Controller.step`).
 
     Returns
     -------
@@ -160,7 +164,7 @@ def warm(names: list[str] | None = None, workers: int | None = None, force: bool
     workers = (os.cpu_count() or 1) if workers is None else workers
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ValueError(f"warm: workers = {workers!r} is invalid: must be an integer >= 1")
-    stamp = stamp_path(names)
+    stamp = stamp_path(names if step else [*(names or ["*"]), "--no-step"])
     if stamp.exists() and not force:
         return {"combinations": 0, "skipped": [], "seconds": 0.0, "already_warm": True}
     t0 = time.perf_counter()
@@ -169,14 +173,14 @@ def warm(names: list[str] | None = None, workers: int | None = None, force: bool
         say(f"skipped {line}")
     if workers == 1 or len(todo) <= 1:
         for name, i, label in todo:
-            _, _, dt = _run_job(name, i)
+            _, _, dt = _run_job(name, i, step)
             say(f"{name} [{label}]: {dt:.1f} s")
     else:
         import multiprocessing
 
         ctx = multiprocessing.get_context("spawn")  # a clean interpreter: no inherited threads or numba state
         with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
-            futs = {pool.submit(_run_job, name, i): (name, label) for name, i, label in todo}
+            futs = {pool.submit(_run_job, name, i, step): (name, label) for name, i, label in todo}
             for fut in as_completed(futs):
                 name, label = futs[fut]
                 _, _, dt = fut.result()
