@@ -54,8 +54,8 @@ TARGET_SIM_MS = 9.6           # (a) one 1 s run: no slower than before the compo
 GOAL_SIM_MS = 5.0             # (a) the goal of issue 11
 TARGET_COLD_S = 5.0           # (e) first simulate in a fresh process (compile)
 TARGET_WARM_S = 0.1           # (e) first simulate in a new process with the cache
-TARGET_BATCH_RATE = 2.0e6     # (b) control periods / s with 2 workers
-TARGET_STEP_US = 5.0          # (c) one controller step from Python
+TARGET_BATCH_RATE = 5.0e6     # (b) control periods / s with 2 workers (issue 19; 2 M/s in issue 11)
+TARGET_STEP_US = 2.0           # (c) one controller step from Python (issue 19; 5 us in issue 11)
 TARGET_SPEEDUP = 100.0        # (d) compiled vs per-step NumPy
 PAPER_BUDGET_US = 81.92       # the paper's control period
 
@@ -63,7 +63,7 @@ PAPER_BUDGET_US = 81.92       # the paper's control period
 def paper_experiment(payload: float = 0.2, tf: float = 0.8, tn: float = 0.4, T: float = 1.0,
                      model_payload: float = 0.2) -> Experiment:
     """The paper's step experiment: true payload ``payload``, controller model ``model_payload``."""
-    ctl = SlidingModeController(TwoLinkArm(payload=model_payload), "time_varying", tf=tf, tn=tn)
+    ctl = SlidingModeController.paper(TwoLinkArm(payload=model_payload), "time_varying", tf=tf, tn=tn)
     cfg = SimulationConfig() if T == 1.0 else SimulationConfig(T=T)
     return Experiment(TwoLinkArm(payload=payload), ctl, StepReference([-math.pi / 2 + 1, 1.0]), config=cfg)
 
@@ -88,9 +88,9 @@ def kernel_args(ex: Experiment):
     R = q_d.shape[0]
     rec = (np.empty(R), np.empty((R, n)), np.empty((R, n)), np.empty((R, n)), np.empty((R, n)),
            np.empty((R, n)), np.empty((R, n)), np.empty((R, 3, n)))
-    sensor, actuator, delay, disturbance = ex.hardware.compiled()
+    sensor, actuator, delay, disturbance = ex.hardware.compiled(n)
     return (cfg.Ts, cfg.substeps, cfg.q0, cfg.qd0, q_d, qd_d, qdd_d, ext, ex.plant.compiled(), ex.controller.compiled(),
-            sensor, delay, actuator, disturbance, cfg.state_bound, 1) + rec
+            sensor, delay, actuator, disturbance, cfg.integrator.compiled(), cfg.state_bound, 1) + rec
 
 
 def bench_single(ex: Experiment, repeats: int) -> dict:
@@ -167,15 +167,20 @@ def bench_batch(exps: list[Experiment], repeats: int) -> dict:
         out[f"f{w}"] = periods / med
     # metrics of one member (runs under the GIL in simulate_batch)
     a = allargs[0]
-    t, q, u, diag = a[16], a[17], a[22], a[23]
+    t, q, u, diag = a[17], a[18], a[23], a[24]
     e = q - a[4]
     out["metrics_ms"] = median_time(lambda: result_metrics(t, e, u, diag[:, 1], 1.0), repeats * 3)[0] * 1e3
+    # the same metrics compiled (what simulate_batch runs now, without the GIL)
+    from tvsmc.metrics import RUN_METRIC_ROWS, run_metrics
+    buf = np.empty((len(RUN_METRIC_ROWS), q.shape[1]))
+    out["metrics_compiled_ms"] = median_time(lambda: run_metrics(t, q, a[4], u, diag, 1, 1.0, 0.05, buf),
+                                             repeats * 3)[0] * 1e3
     return out
 
 
 # ----------------------------------------------------------------------------- (c)
 def bench_step(n_calls: int) -> dict:
-    ctl = SlidingModeController(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4)
+    ctl = SlidingModeController.paper(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4)
     q = np.array([-math.pi / 2, 0.0])
     qd = np.zeros(2)
     ref = (np.array([-math.pi / 2 + 1, 1.0]), np.zeros(2), np.zeros(2))
@@ -250,20 +255,21 @@ def numpy_closed_loop(ex: Experiment) -> np.ndarray:
     """
     cfg, hw, ctl = ex.config, ex.hardware, ex.controller
     plant, model = ex.plant, ctl.model
-    assert cfg.substeps == 1 and hw.velocity == "tachometer" and hw.torque_limit is not None
+    sen, act, dis = hw.sensor, hw.actuator, hw.disturbance   # the registry's hardware components
+    assert cfg.substeps == 1 and sen.velocity == "tachometer" and act.torque_limit is not None
     Ts, N = cfg.Ts, cfg.n_periods
     t_grid = np.arange(N) * Ts
     q_d, qd_d, qdd_d = ex.reference.sample(t_grid)
-    delta = 2.0 * math.pi / hw.counts_per_rev
-    clock = 1.0 / hw.tach_clock_hz
-    lim = hw.torque_limit
-    lsb = lim / 2.0 ** (hw.dac_bits - 1)
-    top = 2.0 ** (hw.dac_bits - 1)
-    Fc, Fv, vs = hw.coulomb, hw.viscous, hw.friction_velocity
+    delta = 2.0 * math.pi / sen.counts_per_rev
+    clock = 1.0 / sen.tach_clock_hz
+    lim = act.torque_limit
+    lsb = lim / 2.0 ** (act.dac_bits - 1)
+    top = 2.0 ** (act.dac_bits - 1)
+    Fc, Fv, vs = dis.coulomb, dis.viscous, dis.friction_velocity
     c, K, D, phi, P, p_hat = ctl.c, ctl.K, ctl.D, ctl.phi, ctl.P, model.parameters
     q0 = cfg.q0.copy()
     q, qd = cfg.q0.copy(), cfg.qd0.copy()
-    tachs = [_Tach(q0[i], delta, clock, hw.tach_timeout) for i in range(2)]
+    tachs = [_Tach(q0[i], delta, clock, sen.tach_timeout) for i in range(2)]
 
     def qdd(qs, vs_, u):   # true plant with friction (part of the disturbance d)
         return plant.accel(qs, vs_, u - (Fc * np.tanh(vs_ / vs) + Fv * vs_))
@@ -331,7 +337,7 @@ t0 = time.perf_counter()
 import tvsmc
 from tvsmc import Experiment, SlidingModeController, StepReference, TwoLinkArm, simulate
 t1 = time.perf_counter()
-ex = Experiment(TwoLinkArm(payload=0.2), SlidingModeController(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4),
+ex = Experiment(TwoLinkArm(payload=0.2), SlidingModeController.paper(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4),
                 StepReference([-math.pi / 2 + 1, 1.0]))
 t2 = time.perf_counter()
 r = simulate(ex)
@@ -425,8 +431,12 @@ def main(argv=None) -> int:
                  f"batch w1 / this = {b['w1'] / b['k1'] * 100:.0f} %", ""))
     rows.append(("    bare kernels, 2 threads, fresh arrays", f"{b['f2'] / 1e6:8.2f} M/s", f"ratio 2/1 = {b['f2'] / b['f1']:.2f}", ""))
     rows.append(("    bare kernels, 1 thread, fresh arrays", f"{b['f1'] / 1e6:8.2f} M/s", "", ""))
-    rows.append(("    result_metrics per member (holds GIL)", f"{b['metrics_ms']:8.3f} ms",
-                 f"{b['metrics_ms'] / (a['kernel'] * 1e3) * 100:.0f} % of one kernel run", ""))
+    rows.append(("    batch w2 / bare kernels k2 (overhead left)", f"{b['w2'] / b['k2'] * 100:8.0f} %",
+                 "100 % = the batch costs what its kernels cost", ""))
+    rows.append(("    result_metrics (NumPy) per member", f"{b['metrics_ms']:8.3f} ms",
+                 f"{b['metrics_ms'] / (a['kernel'] * 1e3) * 100:.0f} % of one kernel run (no longer in the batch)", ""))
+    rows.append(("    run_metrics (compiled, GIL free) per member", f"{b['metrics_compiled_ms']:8.3f} ms",
+                 f"{b['metrics_compiled_ms'] / (a['kernel'] * 1e3) * 100:.0f} % of one kernel run", ""))
     rows.append(("(c) ctl.step from Python, %d calls" % c["calls"], f"{c['median'] * 1e6:8.2f} us",
                  f"<= {TARGET_STEP_US:g} us", verdict(c["median"] * 1e6 <= TARGET_STEP_US)))
     rows.append(("    95th percentile of batch means", f"{c['p95'] * 1e6:8.2f} us",

@@ -19,16 +19,16 @@ from .common import Parser, UsageError, unknown_options
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: The sub-commands, in the order ``tvsmc --help`` lists them; each is the module ``tvsmc.cli.<name>``.
-COMMANDS = ("design", "reproduce", "simulate", "scenarios", "compare", "sweep", "tune", "codegen")
+COMMANDS = ("design", "reproduce", "simulate", "scenarios", "compare", "sweep", "tune", "codegen", "warm")
 
 
 def build_parser() -> Parser:
     """The ``tvsmc`` parser with every sub-command of :data:`COMMANDS`."""
     from .._version import __version__
-    from . import codegen, compare, design, reproduce, scenarios, simulate, sweep, tune
+    from . import codegen, compare, design, reproduce, scenarios, simulate, sweep, tune, warm
 
     modules = {"design": design, "reproduce": reproduce, "simulate": simulate, "scenarios": scenarios,
-               "compare": compare, "sweep": sweep, "tune": tune, "codegen": codegen}
+               "compare": compare, "sweep": sweep, "tune": tune, "codegen": codegen, "warm": warm}
 
     p = Parser(prog="tvsmc", description="Finite-time sliding-mode control of robot manipulators.")
     p.add_argument("--version", action="version", version=f"tvsmc {__version__}")
