@@ -4,7 +4,8 @@ Implements, and goes beyond, Lu, Chiu and Chen, "Time-varying sliding-mode contr
 finite-time convergence", Electrical Engineering 92 (2010) 257-268.
 """
 
-from .control import (ComputedTorque, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
+from .control import (AdaptiveSuperTwistingSMC, FixedTimeSMC, IntegralSMC, PredefinedTimeSMC, PrescribedTimeControl,
+                      SlotineLiAdaptive, ComputedTorque, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
                       SlidingModeController, SuperTwistingSMC, TerminalSMC)
 from .forcing import ExponentialForcing, ForcingFunction, TimeVaryingForcing, ZeroForcing
 from .plants import Manipulator, TwoLinkArm
@@ -30,6 +31,12 @@ __all__ = [
     "SuperTwistingSMC",
     "ComputedTorque",
     "PDGravity",
+    "FixedTimeSMC",
+    "PredefinedTimeSMC",
+    "PrescribedTimeControl",
+    "AdaptiveSuperTwistingSMC",
+    "IntegralSMC",
+    "SlotineLiAdaptive",
     "Reference",
     "StepReference",
     "CircleReference",

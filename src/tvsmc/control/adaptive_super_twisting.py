@@ -38,14 +38,14 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
 from .._jit import OVERLOAD, is_model, jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint, require
 from ..plants.base import Manipulator, plant_inverse_dynamics, plant_make_data
 from ._law import require_model
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from .base import Controller
 
 __all__ = ["AdaptiveSuperTwistingSMC", "ASTModel", "ast_update"]
 
@@ -110,34 +110,23 @@ def ast_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, di
     plant_inverse_dynamics(model.plant, pdata, q, qd, qd, a, u)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, ASTModel):
-        return lambda model, n: 1 + 3 * n
+def _state_size(model, n):
+    return 1 + 3 * n
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, ASTModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n))
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n))
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, ASTModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            ast_init(model, t0, q.size, state)
-        return impl
+def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
+    ast_init(model, t0, q.size, state)
 
 
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, ASTModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            ast_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1])
-        return impl
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    ast_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1])
 
 
+@register("controller", "adaptive_super_twisting", model=ASTModel, state_size=_state_size, make_data=_make_data, init=_init, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class AdaptiveSuperTwistingSMC(Controller):
     """Adaptive-gain super-twisting SMC on s = e' + c e (Shtessel, Taleb and Plestan 2012).
@@ -174,15 +163,15 @@ class AdaptiveSuperTwistingSMC(Controller):
     """
 
     model: Manipulator
-    c: np.ndarray = 10.0
-    alpha0: np.ndarray = 5.0
-    alpha_m: np.ndarray = 0.5
-    omega1: np.ndarray = 200.0
-    gamma1: np.ndarray = 2.0
-    eta_a: np.ndarray = 10.0
-    eps: np.ndarray = 5.0
-    beta0: np.ndarray = 0.0
-    mu: np.ndarray = 0.01
+    c: np.ndarray = param(10.0, kind="joint", unit="1/s", lo=0, lo_open=True, doc="slope of s = e' + c e")
+    alpha0: np.ndarray = param(5.0, kind="joint", lo=0, lo_open=True, doc="initial gain alpha(0)")
+    alpha_m: np.ndarray = param(0.5, kind="joint", lo=0, lo_open=True, doc="threshold alpha_m of the adaptation")
+    omega1: np.ndarray = param(200.0, kind="joint", lo=0, lo_open=True, doc="adaptation gain omega1 (Shtessel et al. 2012 (10))")
+    gamma1: np.ndarray = param(2.0, kind="joint", lo=0, lo_open=True, doc="adaptation gain gamma1 (Shtessel et al. 2012 (10))")
+    eta_a: np.ndarray = param(10.0, kind="joint", lo=0, lo_open=True, doc="growth rate of alpha below alpha_m")
+    eps: np.ndarray = param(5.0, kind="joint", lo=0, lo_open=True, doc="beta = 2 eps alpha + beta0")
+    beta0: np.ndarray = param(0.0, kind="joint", unit="rad/s^3", lo=0, doc="constant part of beta")
+    mu: np.ndarray = param(0.01, kind="joint", unit="rad/s", lo=0, lo_open=True, doc="real-sliding band |s| <= mu")
     _compiled_cache: ASTModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

@@ -39,15 +39,15 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
 from .._jit import OVERLOAD, is_model, jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint, require
 from ..plants.base import Manipulator, plant_inverse_dynamics, plant_make_data
 from ._fracpow import apow, spow
 from ._law import require_model
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from .base import Controller
 
 __all__ = ["FixedTimeSMC", "FixedTimeModel", "fixed_time_bound", "fts_update"]
 
@@ -109,37 +109,18 @@ def fts_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a):
     plant_inverse_dynamics(model.plant, pdata, q, qd, qd, a, u)                 # (5)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, FixedTimeModel):
-        return lambda model, n: 0
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n))
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, FixedTimeModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n))
-
-
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, FixedTimeModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            pass
-        return impl
-
-
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, FixedTimeModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            fts_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1])
-        return impl
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    fts_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1])
 
 
 _EXPONENTS = {"a1": (0.0, 1.0), "a2": (0.0, 1.0), "b1": (1.0, np.inf), "b2": (1.0, np.inf)}
 
 
+@register("controller", "fixed_time", model=FixedTimeModel, state_size=0, make_data=_make_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class FixedTimeSMC(Controller):
     """Nonsingular fixed-time SMC (Polyakov 2012; Zuo 2015); settling bound :attr:`T_max`.
@@ -174,15 +155,18 @@ class FixedTimeSMC(Controller):
     """
 
     model: Manipulator
-    a1: np.ndarray = 0.5
-    b1: np.ndarray = 1.5
-    alpha1: np.ndarray = 10.0
-    beta1: np.ndarray = 10.0
-    a2: np.ndarray = 0.5
-    b2: np.ndarray = 1.5
-    alpha2: np.ndarray = 10.0
-    beta2: np.ndarray = 10.0
-    eps: np.ndarray = 1e-3
+    a1: np.ndarray = param(0.5, kind="joint", lo=0, hi=1, lo_open=True, hi_open=True,
+                           doc="exponent a1 of the surface alpha1 sig(e)^a1 (Polyakov 2012 Lemma 1: 0 < a1 < 1)")
+    b1: np.ndarray = param(1.5, kind="joint", lo=1, lo_open=True, doc="exponent b1 of the surface beta1 sig(e)^b1 (b1 > 1)")
+    alpha1: np.ndarray = param(10.0, kind="joint", unit="rad^(1-a1)/s", lo=0, lo_open=True, doc="surface gain alpha1")
+    beta1: np.ndarray = param(10.0, kind="joint", unit="rad^(1-b1)/s", lo=0, lo_open=True, doc="surface gain beta1")
+    a2: np.ndarray = param(0.5, kind="joint", lo=0, hi=1, lo_open=True, hi_open=True,
+                           doc="exponent a2 of the reaching law -alpha2 sig(s)^a2 (0 < a2 < 1)")
+    b2: np.ndarray = param(1.5, kind="joint", lo=1, lo_open=True, doc="exponent b2 of the reaching law -beta2 sig(s)^b2 (b2 > 1)")
+    alpha2: np.ndarray = param(10.0, kind="joint", lo=0, lo_open=True, doc="reaching gain alpha2")
+    beta2: np.ndarray = param(10.0, kind="joint", lo=0, lo_open=True, doc="reaching gain beta2")
+    eps: np.ndarray = param(1e-3, kind="joint", unit="rad", lo=0, lo_open=True,
+                            doc="radius of the nonsingular continuation of Zuo (2015)")
     _compiled_cache: FixedTimeModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

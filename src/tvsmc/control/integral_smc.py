@@ -32,14 +32,14 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
 from .._jit import OVERLOAD, is_model, jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_make_data
 from ._law import SWITCHING, parameter_bounds, require_model, robust_model_torque, switch
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from .base import Controller
 
 __all__ = ["IntegralSMC", "ISMCModel", "ismc_update"]
 
@@ -90,35 +90,23 @@ def ismc_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, d
         u[i] -= gamma[i] * switch(diag[0, i], model.phi[i], model.sign_mode)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, ISMCModel):
-        return lambda model, n: 1 + 2 * n
+def _state_size(model, n):
+    return 1 + 2 * n
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, ISMCModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, ISMCModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            ismc_init(model, t0, q, qd, q_d, qd_d, state)
-        return impl
+def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
+    ismc_init(model, t0, q, qd, q_d, qd_d, state)
 
 
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, ISMCModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            ismc_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1], data[2],
-                        data[3])
-        return impl
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    ismc_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1], data[2], data[3])
 
 
+@register("controller", "integral_smc", model=ISMCModel, state_size=_state_size, make_data=_make_data, init=_init, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class IntegralSMC(Controller):
     """Integral SMC around computed torque: no reaching phase (Utkin and Shi 1996).
@@ -153,13 +141,13 @@ class IntegralSMC(Controller):
     """
 
     model: Manipulator
-    Kp: np.ndarray = 100.0
-    Kd: np.ndarray = 20.0
-    eta: np.ndarray = 5.0
-    phi: np.ndarray = 0.05
-    D: np.ndarray = 0.0
-    P: object = field(default_factory=dict)
-    switching: str = "sat"
+    Kp: np.ndarray = param(100.0, kind="joint", unit="1/s^2", lo=0, lo_open=True, doc="nominal proportional gain")
+    Kd: np.ndarray = param(20.0, kind="joint", unit="1/s", lo=0, lo_open=True, doc="nominal derivative gain")
+    eta: np.ndarray = param(5.0, kind="joint", unit="rad/s^2", lo=0, doc="acceleration-level switching gain")
+    phi: np.ndarray = param(0.05, kind="joint", unit="rad/s", lo=0, doc="boundary layer of sat(s / phi) (0: sign)")
+    D: np.ndarray = param(0.0, kind="joint", unit="N m", lo=0, doc="torque-level disturbance bound")
+    P: object = param({}, kind="table", unit="SI", lo=0, doc="bounds |p_hat_j - p_j| <= P_j by parameter name")
+    switching: str = param("sat", kind="str", choices=("sat", "sign"), doc="switching term: sat(s / phi) or sgn(s)")
     _compiled_cache: ISMCModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

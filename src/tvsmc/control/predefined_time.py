@@ -37,15 +37,15 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
 from .._jit import OVERLOAD, is_model, jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import as_float_array, per_joint, require
 from ..plants.base import Manipulator, plant_inverse_dynamics, plant_make_data
 from ._fracpow import apow, spow
 from ._law import require_model
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from .base import Controller
 
 __all__ = ["PredefinedTimeSMC", "PredefinedTimeModel", "predefined_settling_time", "pts_update"]
 
@@ -91,34 +91,15 @@ def pts_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a):
     plant_inverse_dynamics(model.plant, pdata, q, qd, qd, a, u)                        # (4)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, PredefinedTimeModel):
-        return lambda model, n: 0
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n))
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, PredefinedTimeModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n))
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    pts_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1])
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, PredefinedTimeModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            pass
-        return impl
-
-
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, PredefinedTimeModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            pts_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1])
-        return impl
-
-
+@register("controller", "predefined_time", model=PredefinedTimeModel, state_size=0, make_data=_make_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class PredefinedTimeSMC(Controller):
     """Predefined-time SMC: e = 0 before the design time Tc (Sanchez-Torres et al. 2018).
@@ -149,10 +130,11 @@ class PredefinedTimeSMC(Controller):
     """
 
     model: Manipulator
-    Tc: np.ndarray = 0.8
-    rho: float = 0.5
-    p: float = 0.5
-    e_min: float = 1e-6
+    Tc: np.ndarray = param(0.8, kind="joint", unit="s", lo=0, lo_open=True,
+                           doc="predefined bound on the settling time (Sanchez-Torres et al. 2018)")
+    rho: float = param(0.5, lo=0, hi=1, lo_open=True, hi_open=True, doc="share of Tc for the sliding phase")
+    p: float = param(0.5, lo=0, hi=1, lo_open=True, hi_open=True, doc="exponent p of Phi_T (0 < p < 1)")
+    e_min: float = param(1e-6, unit="rad", lo=0, lo_open=True, doc="regularisation of |e|^(-p)")
     _compiled_cache: PredefinedTimeModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

@@ -38,14 +38,14 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
 from .._jit import OVERLOAD, is_model, jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import as_float_array, per_joint, require
 from ..plants.base import Manipulator, plant_inverse_dynamics, plant_make_data
 from ._law import require_model
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from .base import Controller
 
 __all__ = ["PrescribedTimeControl", "PrescribedTimeModel", "prescribed_error", "ptc_update"]
 
@@ -105,36 +105,21 @@ def ptc_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, u, diag, a):
     plant_inverse_dynamics(model.plant, pdata, q, qd, qd, a, u)                         # (4)
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, PrescribedTimeModel):
-        return lambda model, n: 1
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n))
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, PrescribedTimeModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n))
+def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
+    state[0] = t0
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, PrescribedTimeModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            state[0] = t0
-        return impl
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    t0 = state[0]
+    ptc_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, u, diag, data[1])
+    new_state[0] = t0
 
 
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, PrescribedTimeModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            t0 = state[0]
-            ptc_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, u, diag, data[1])
-            new_state[0] = t0
-        return impl
-
-
+@register("controller", "prescribed_time", model=PrescribedTimeModel, state_size=1, make_data=_make_data, init=_init, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class PrescribedTimeControl(Controller):
     """Prescribed-time control: e = 0 at exactly t0 + T (Song, Wang, Holloway and Krstic 2017).
@@ -165,10 +150,10 @@ class PrescribedTimeControl(Controller):
     """
 
     model: Manipulator
-    T: float = 0.8
-    k: np.ndarray = 3.0
-    k2: np.ndarray = 3.0
-    mu_max: float = 100.0
+    T: float = param(0.8, unit="s", lo=0, lo_open=True, doc="the prescribed time (Song et al. 2017), at most the run's T")
+    k: np.ndarray = param(3.0, kind="joint", lo=2, doc="gain of lam = k / (T - t) (>= 2: bounded torque)")
+    k2: np.ndarray = param(3.0, kind="joint", lo=1, doc="gain of rho = k2 / (T - t) (>= 1: bounded torque)")
+    mu_max: float = param(100.0, lo=1, lo_open=True, doc="saturation of mu = T / (T - t)")
     _compiled_cache: PrescribedTimeModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

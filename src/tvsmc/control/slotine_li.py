@@ -33,14 +33,14 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import overload
 
 from .._jit import OVERLOAD, is_model, jit
 from .._params import params_eq, params_hash
+from .._registry import param, register
 from .._validation import as_float_array, per_joint, require
 from ..plants.base import Manipulator, plant_make_data, plant_regressor
 from ._law import require_model
-from .base import Controller, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from .base import Controller
 
 __all__ = ["SlotineLiAdaptive", "SlotineLiModel", "slotine_li_update", "PAYLOAD_NAMES"]
 
@@ -101,36 +101,24 @@ def slotine_li_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, new_state
     new_state[0] = t
 
 
-@overload(ctrl_state_size, **OVERLOAD)
-def _ol_state_size(model, n):
-    if is_model(model, SlotineLiModel):
-        return lambda model, n: 1 + 2 * model.idx.size
+def _state_size(model, n):
+    return 1 + 2 * model.idx.size
 
 
-@overload(ctrl_make_data, **OVERLOAD)
-def _ol_make_data(model, n):
-    if is_model(model, SlotineLiModel):
-        return lambda model, n: (plant_make_data(model.plant), np.empty(n), np.empty(n),
-                                 np.empty((n, model.plant.p.size)), np.empty(n))
+def _make_data(model, n):
+    return (plant_make_data(model.plant), np.empty(n), np.empty(n), np.empty((n, model.plant.p.size)), np.empty(n))
 
 
-@overload(ctrl_init, **OVERLOAD)
-def _ol_init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-    if is_model(model, SlotineLiModel):
-        def impl(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
-            slotine_li_init(model, t0, state)
-        return impl
+def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
+    slotine_li_init(model, t0, state)
 
 
-@overload(ctrl_update, **OVERLOAD)
-def _ol_update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    if is_model(model, SlotineLiModel):
-        def impl(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-            slotine_li_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1],
-                              data[2], data[3], data[4])
-        return impl
+def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
+    slotine_li_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1], data[2],
+                      data[3], data[4])
 
 
+@register("controller", "slotine_li", model=SlotineLiModel, state_size=_state_size, make_data=_make_data, init=_init, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class SlotineLiAdaptive(Controller):
     """Slotine-Li adaptive control: chosen parameters estimated through the regressor (1987).
@@ -163,10 +151,11 @@ class SlotineLiAdaptive(Controller):
     """
 
     model: Manipulator
-    lam: np.ndarray = 10.0
-    K: np.ndarray = 1.0
-    Gamma: np.ndarray = 1.0
-    adapt: tuple | None = None
+    lam: np.ndarray = param(10.0, kind="joint", unit="1/s", lo=0, lo_open=True, doc="Lam of s = e' + Lam e")
+    K: np.ndarray = param(1.0, kind="joint", unit="N m s/rad", lo=0, lo_open=True, doc="gain K_D of -K_D s")
+    Gamma: np.ndarray = param(1.0, lo=0, lo_open=True, doc="adaptation gain of p_hat' = -Gamma H^T s")
+    adapt: tuple | None = param(None, kind="list_str",
+                                doc="names of the adapted parameters (default: the payload mass)")
     _compiled_cache: SlotineLiModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
