@@ -146,7 +146,7 @@ class AdaptiveSuperTwistingSMC(Controller):
     eta_a : float or ndarray, shape (n,)
         Growth rate of alpha below alpha_m, > 0 (default 10).
     eps : float or ndarray, shape (n,)
-        beta = 2 eps alpha + beta0, eps > 0 (default 5).
+        beta = 2 eps alpha + beta0, eps > 0 (default 1).
     beta0 : float or ndarray, shape (n,)
         Constant part of beta [rad/s^3], >= 0 (default 0, the paper's (10)).
     mu : float or ndarray, shape (n,)
@@ -169,7 +169,7 @@ class AdaptiveSuperTwistingSMC(Controller):
     omega1: np.ndarray = param(200.0, kind="joint", lo=0, lo_open=True, doc="adaptation gain omega1 (Shtessel et al. 2012 (10))")
     gamma1: np.ndarray = param(2.0, kind="joint", lo=0, lo_open=True, doc="adaptation gain gamma1 (Shtessel et al. 2012 (10))")
     eta_a: np.ndarray = param(10.0, kind="joint", lo=0, lo_open=True, doc="growth rate of alpha below alpha_m")
-    eps: np.ndarray = param(5.0, kind="joint", lo=0, lo_open=True, doc="beta = 2 eps alpha + beta0")
+    eps: np.ndarray = param(1.0, kind="joint", lo=0, lo_open=True, doc="beta = 2 eps alpha + beta0")
     beta0: np.ndarray = param(0.0, kind="joint", unit="rad/s^3", lo=0, doc="constant part of beta")
     mu: np.ndarray = param(0.01, kind="joint", unit="rad/s", lo=0, lo_open=True, doc="real-sliding band |s| <= mu")
     _compiled_cache: ASTModel = field(init=False, repr=False, compare=False)
