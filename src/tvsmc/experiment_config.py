@@ -262,6 +262,10 @@ def _build_closed_loop(kp, s: dict, raw_ctl_keys: set, base_dir: Path | None = N
         raise _bad(kp("metrics", "T"), s["metrics"]["T"], f"be <= simulation.T = {cfg.T:g} [s]")
     model = _wrap(kp("controller", "model_payload"), lambda: plant.with_payload(ctl["model_payload"]))
     controller = _build_controller(kp, ctl, raw_ctl_keys, model, joints)
+    promise = getattr(controller, "promise", None)  # a law whose settling time is a design parameter (issue 16)
+    if promise is not None and promise[1] > cfg.T + 1e-12:
+        raise _bad(kp("controller", promise[0]), _scalar_or_list(getattr(controller, promise[0], promise[1])),
+                   f"be <= simulation.T = {cfg.T:g} [s]: the promised settling time must fall within the run")
     q0 = cfg.q0
     if ref["type"] == "step":
         q_d = q0 + joints("reference", "delta") if ref.get("q_d") is None else joints("reference", "q_d")

@@ -165,6 +165,11 @@ class PredefinedTimeSMC(Controller):
         return float(np.max(self.Tc))
 
     @property
+    def promise(self) -> tuple[str, float]:
+        """(field, value) of the promised settling time [s]: a scenario checks it against its run length."""
+        return ("Tc", float(np.max(self.Tc)))
+
+    @property
     def n(self) -> int:
         return self.model.n
 

@@ -187,6 +187,11 @@ class PrescribedTimeControl(Controller):
         return self.T * (1.0 - 1.0 / self.mu_max)
 
     @property
+    def promise(self) -> tuple[str, float]:
+        """(field, value) of the promised settling time [s]: a scenario checks it against its run length."""
+        return ("T", self.T)
+
+    @property
     def n(self) -> int:
         return self.model.n
 
