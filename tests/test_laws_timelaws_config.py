@@ -69,5 +69,6 @@ def test_slotine_li_adapt_from_toml_and_on_a_urdf_arm_defaults_to_its_payload():
     doc = _doc({"type": "slotine_li", "model_payload": 1.0})
     doc["plant"] = {"type": "urdf", "robot": "ur5", "payload": 2.0}
     doc["simulation"]["q0"] = [0.0] * 6
+    doc["reference"] = {"type": "step", "delta": 0.1}
     law = parse_scenario(doc).cases[0].experiment.controller
     assert law.adapt == ("payload.m",) and law.n == 6
