@@ -45,7 +45,7 @@ import numpy as np
 
 from . import metrics as mt
 from ._io import atomic_write_text
-from .control import ComputedTorque, PDGravity, SuperTwistingSMC
+from .control import ComputedTorque, Controller, PDGravity, SuperTwistingSMC
 from .experiment_config import CaseSpec, Scenario, parse_scenario
 from .sim import Experiment, SimulationResult, simulate
 
@@ -168,6 +168,8 @@ def with_gain(ex: Experiment, gain: str, value: float) -> Experiment:
             new = ComputedTorque.from_bandwidth(ctl.model, value)
         elif isinstance(ctl, PDGravity):
             new = PDGravity.from_bandwidth(ctl.model, value, ex.reference.sample(np.array([ex.config.T]))[0][0])
+        elif type(ctl).with_gain is not Controller.with_gain:   # a law's own bandwidth (IntegralSMC)
+            new = ctl.with_gain(gain, value)
         else:
             raise ValueError(f"compare: gain = 'wn' is invalid for {type(ctl).__name__}: it is the bandwidth of "
                              "ComputedTorque and PDGravity only")
@@ -178,6 +180,9 @@ def with_gain(ex: Experiment, gain: str, value: float) -> Experiment:
         new = dataclasses.replace(ctl, k1=1.5 * math.sqrt(value), k2=1.1 * value)
     else:
         names = {f.name for f in dataclasses.fields(ctl) if f.init and f.name != "model"}
+        if gain not in names and type(ctl).with_gain is not Controller.with_gain:
+            # a law's own derived gain (e.g. the promised time's "speed" of the issue-16 laws)
+            return dataclasses.replace(ex, controller=ctl.with_gain(gain, value))
         if gain not in names:
             raise ValueError(f"compare: gain = {gain!r} is invalid for {type(ctl).__name__}: must be one of "
                              f"{sorted(names | ({'wn'} if isinstance(ctl, (ComputedTorque, PDGravity)) else {'L'} if isinstance(ctl, SuperTwistingSMC) else set()))}")

@@ -35,6 +35,7 @@ Stateless (state_size 0). Units: alpha1 [rad^(1-a1)/s], beta1 [rad^(1-b1)/s], al
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -241,6 +242,17 @@ class FixedTimeSMC(Controller):
     def to_dict(self) -> dict:
         return {"model": self.model, **{k: getattr(self, k) for k in
                                         ("a1", "b1", "alpha1", "beta1", "a2", "b2", "alpha2", "beta2", "eps")}}
+
+    def with_gain(self, name: str, value: float, q_ref=None) -> "FixedTimeSMC":
+        """``name = "speed"``: 1 / T_max [1/s], the gains of :meth:`for_settling_time` for T_max = 1 / value
+        (same exponents, eps, and T2 / T_max share); otherwise a field (:meth:`Controller.with_gain`)."""
+        if name == "speed":
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ValueError(f"FixedTimeSMC: speed = {value!r} is invalid: must be > 0 [1/s]")
+            split = float(np.max(self.T_reaching / (self.T_sliding + self.T_reaching)))
+            return FixedTimeSMC.for_settling_time(self.model, 1.0 / value, split, a1=self.a1, b1=self.b1, a2=self.a2,
+                                                  b2=self.b2, eps=self.eps)
+        return Controller.with_gain(self, name, value, q_ref)
 
     __eq__ = params_eq
     __hash__ = params_hash

@@ -28,6 +28,7 @@ Kp in 1/s^2, Kd in 1/s, eta in rad/s^2, phi in rad/s, D in N m.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -187,6 +188,15 @@ class IntegralSMC(Controller):
     def to_dict(self) -> dict:
         return {"model": self.model, "Kp": self.Kp, "Kd": self.Kd, "eta": self.eta, "phi": self.phi, "D": self.D,
                 "P": dict(zip(self.model.parameter_names, self.P.tolist())), "switching": self.switching}
+
+    def with_gain(self, name: str, value: float, q_ref=None) -> "IntegralSMC":
+        """``name = "wn"``: the nominal bandwidth, Kp = wn^2, Kd = 2 wn (critically damped); otherwise a
+        field (:meth:`Controller.with_gain`)."""
+        if name == "wn":
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ValueError(f"IntegralSMC: wn = {value!r} is invalid: must be > 0 [rad/s]")
+            return dataclasses.replace(self, Kp=float(value) ** 2, Kd=2.0 * float(value))
+        return Controller.with_gain(self, name, value, q_ref)
 
     __eq__ = params_eq
     __hash__ = params_hash

@@ -32,6 +32,7 @@ Stateless (state_size 0). Units: s in rad/s, Tc in s, e_min in rad.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -187,6 +188,15 @@ class PredefinedTimeSMC(Controller):
 
     def to_dict(self) -> dict:
         return {"model": self.model, "Tc": self.Tc, "rho": self.rho, "p": self.p, "e_min": self.e_min}
+
+    def with_gain(self, name: str, value: float, q_ref=None) -> "PredefinedTimeSMC":
+        """``name = "speed"``: 1 / Tc [1/s] (Tc = 1 / value on every joint); otherwise a field
+        (:meth:`Controller.with_gain`)."""
+        if name == "speed":
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ValueError(f"PredefinedTimeSMC: speed = {value!r} is invalid: must be > 0 [1/s]")
+            return dataclasses.replace(self, Tc=1.0 / value)
+        return Controller.with_gain(self, name, value, q_ref)
 
     __eq__ = params_eq
     __hash__ = params_hash

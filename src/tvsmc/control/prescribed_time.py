@@ -34,6 +34,7 @@ State layout (length 1): ``[t0]``. Units: T in s, k and k2 dimensionless.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -209,6 +210,14 @@ class PrescribedTimeControl(Controller):
 
     def to_dict(self) -> dict:
         return {"model": self.model, "T": self.T, "k": self.k, "k2": self.k2, "mu_max": self.mu_max}
+
+    def with_gain(self, name: str, value: float, q_ref=None) -> "PrescribedTimeControl":
+        """``name = "speed"``: 1 / T [1/s] (T = 1 / value); otherwise a field (:meth:`Controller.with_gain`)."""
+        if name == "speed":
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ValueError(f"PrescribedTimeControl: speed = {value!r} is invalid: must be > 0 [1/s]")
+            return dataclasses.replace(self, T=1.0 / value)
+        return Controller.with_gain(self, name, value, q_ref)
 
     __eq__ = params_eq
     __hash__ = params_hash
