@@ -164,7 +164,16 @@ def _cmd_reproduce(args) -> int:
     from . import scenarios
 
     comparisons = [n for n in args.names if n in scenarios.COMPARISONS]  # issue 7: tvsmc reproduce compare
-    names = [n for n in args.names if n not in scenarios.COMPARISONS]
+    promises = [n for n in args.names if n in scenarios.PROMISES]        # issue 16: tvsmc reproduce compare_promise
+    names = [n for n in args.names if n not in scenarios.COMPARISONS and n not in scenarios.PROMISES]
+    if promises:
+        from .promise import reproduce_builtin as reproduce_promise
+
+        codes = [reproduce_promise(n, args) for n in dict.fromkeys(promises)]
+        if not comparisons:
+            return max([*codes, _run([scenarios.load(n) for n in _names(names)], args) if names else 0])
+        args = argparse.Namespace(**{**vars(args), "names": comparisons + names})
+        return max([*codes, _cmd_reproduce(args)])
     if comparisons:
         from ._cli_compare import reproduce_builtin
 
