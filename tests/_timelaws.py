@@ -40,15 +40,19 @@ def sinusoid(q0, A, w):
 
 def ur5(payload: float):
     """The UR5 of example-robot-data with ``payload`` kg at its last joint (skips without the urdf extra)."""
+    import importlib.metadata
+
     pytest.importorskip("pinocchio")
-    from tvsmc.experiment_config import _robot_urdf
     from tvsmc.plants.urdf import from_urdf
 
     try:
-        path = _robot_urdf("ur5")
-    except ValueError as exc:  # pragma: no cover
-        pytest.skip(str(exc))
-    return from_urdf(path, payload=payload)
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:  # pragma: no cover - the urdf extra is not installed
+        pytest.skip("example-robot-data (urdf extra) is not installed")
+    path = dist.locate_file("cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
+    if not path.exists():  # pragma: no cover
+        pytest.skip("example-robot-data has no UR5")
+    return from_urdf(str(path), payload=payload)
 
 
 def first_time_below(t, x, level):
