@@ -103,3 +103,42 @@ def test_bad_input_names_the_field(field, value):
 def test_for_settling_time_rejects_bad_T():
     with pytest.raises(ValueError, match=r"FixedTimeSMC: T = .* is invalid"):
         FixedTimeSMC.for_settling_time(ARM, 0.0)
+
+
+@given(e=st.floats(-0.999e-3, 0.999e-3), ed=st.floats(-2.0, 2.0), q2=st.floats(-1.0, 1.0))
+def test_step_inside_the_continuation_matches_zuos_surface(e, ed, q2):
+    """|e| < eps: (2)-(4) written here in NumPy, with the arm's own M, C, g (Python model) for (5)."""
+    ctl = FixedTimeSMC(ARM)                              # eps = 1e-3, a1 = 0.5, b1 = 1.5, gains 10
+    eps, a1 = 1e-3, 0.5
+    l1, l2 = (2 - a1) * eps ** (a1 - 1), (a1 - 1) * eps ** (a1 - 2)
+    q = np.array([-math.pi / 2 + 0.3, q2])
+    q_d = q - e
+    qd = np.array([ed, ed])
+    z = np.zeros(2)
+    sig = lambda x, r: np.sign(x) * np.abs(x) ** r  # noqa: E731
+    phi = 10 * (l1 * e + l2 * e * abs(e)) + 10 * sig(e, 1.5)
+    dphi = 10 * (l1 + 2 * l2 * abs(e)) + 10 * 1.5 * abs(e) ** 0.5
+    s = ed + phi
+    a = np.full(2, -dphi * ed - 10 * sig(s, 0.5) - 10 * sig(s, 1.5))
+    want = ARM.inertia(q) @ a + ARM.coriolis(q, qd) @ qd + ARM.gravload(q)
+    u, _, diag = ctl.step(0.0, q, qd, (q_d, z, z), ctl.init(0.0, q, qd, (q_d, z, z)))
+    np.testing.assert_allclose(diag[0], s, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(u, want, rtol=1e-9, atol=1e-9)
+
+
+def test_continuation_is_c1_at_eps():
+    """(2)-(3) meet (1) at |e| = eps with the same value and slope (finite differences of s)."""
+    ctl = FixedTimeSMC(ARM)
+    z = np.zeros(2)
+    q_d = np.array([-1.0, 0.5])
+
+    def s_at(e):
+        q = q_d + e
+        return ctl.step(0.0, q, z, (q_d, z, z), ctl.init(0.0, q, z, (q_d, z, z)))[2][0, 0]
+    h = 1e-7
+    for x in (1e-3, -1e-3):
+        inside, outside = x * (1 - 1e-9), x * (1 + 1e-9)
+        assert s_at(inside) == pytest.approx(s_at(outside), rel=1e-6)
+        slope_in = (s_at(inside) - s_at(inside - math.copysign(h, x))) / h
+        slope_out = (s_at(outside + math.copysign(h, x)) - s_at(outside)) / h
+        assert slope_in == pytest.approx(slope_out, rel=1e-3)
