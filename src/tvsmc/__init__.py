@@ -4,8 +4,10 @@ Implements, and goes beyond, Lu, Chiu and Chen, "Time-varying sliding-mode contr
 finite-time convergence", Electrical Engineering 92 (2010) 257-268.
 """
 
+from ._registry import param, register
 from .control import (AdaptiveSuperTwistingSMC, FixedTimeSMC, IntegralSMC, PredefinedTimeSMC, PrescribedTimeControl,
-                      SlotineLiAdaptive, ComputedTorque, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
+                      SlotineLiAdaptive, ComputedTorque, Controller, ConventionalSMC, FastTerminalSMC,
+                      NonsingularTerminalSMC, PDGravity,
                       SlidingModeController, SuperTwistingSMC, TerminalSMC)
 from .forcing import ExponentialForcing, ForcingFunction, TimeVaryingForcing, ZeroForcing
 from .plants import Manipulator, TwoLinkArm
@@ -46,6 +48,9 @@ __all__ = [
     "Experiment",
     "SimulationResult",
     "BatchResult",
+    "Controller",
+    "register",
+    "param",
     "simulate",
     "simulate_batch",
 ]

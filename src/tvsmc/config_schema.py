@@ -6,14 +6,14 @@ its own fields and registers itself (:mod:`tvsmc._registry`); :func:`component_s
 them. This module holds the keys of the other sections (:data:`SCHEMA`), of the claims
 (:data:`CLAIM_SCHEMA`), the validation engine (:func:`check_value`, :func:`check_section`) that
 :mod:`tvsmc.experiment_config` builds scenarios with, and :func:`schema_markdown`, which writes
-the reference tables of ``docs/config.md`` (``python -m tvsmc.config_schema docs/config.md``).
+the reference tables of ``docs/config.md`` (``python tools/gen_config_docs.py``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-import sys
 from pathlib import Path
 
 from ._registry import Key, component_keys, components
@@ -133,19 +133,32 @@ def _paper_default(role: str, name: str):
     return None
 
 
+@functools.lru_cache(maxsize=None)
+def _flat_keys() -> tuple:
+    return tuple(_flat_items())
+
+
 def hardware_flat_keys() -> dict[str, Key]:
+    """The flat keys of [hardware] (today's settings), each the key of a standard component.
+
+    The default shown is the paper's hardware for the two-link arm; on a URDF arm the torque
+    limits default to the URDF's effort limits and friction to 0. The same Key objects on
+    every call (a default is recognised by identity: an absent key, not an equal value).
+    """
+    return dict(_flat_keys())
+
+
+def _flat_items():
     """The flat keys of [hardware] (today's settings), each the key of a standard component.
 
     The default shown is the paper's hardware for the two-link arm; on a URDF arm the torque
     limits default to the URDF's effort limits and friction to 0.
     """
-    out = {}
     for flat, (role, fname) in FLAT_KEYS.items():
         key = component_keys(_HW_STANDARD[role])[fname]
         dflt = _paper_default(role, fname)
-        out[flat] = dataclasses.replace(key, default=key.default if dflt is None else dflt,
+        yield flat, dataclasses.replace(key, default=key.default if dflt is None else dflt,
                                         doc=key.doc + f" (= [hardware.{role}] {fname})")
-    return out
 
 
 def component_section(role: str, ctype: str) -> dict[str, Key]:
@@ -328,35 +341,42 @@ def _doc_line(cls) -> str:
     return doc[0] if doc else cls.__name__
 
 
+def _builtin(named: dict) -> dict:
+    """The package's own components (plug-ins document themselves)."""
+    return {k: c for k, c in named.items() if c.__module__.split(".")[0] == "tvsmc"}
+
+
 def schema_markdown() -> str:
     """Reference tables of every key (section, key, type, default, unit, meaning) as Markdown,
-    the components' from the registry."""
+    the package components' from the registry."""
     titles = {"": "Top level"}
     out = []
     for sec, keys in SCHEMA.items():
         if sec == "hardware":
             out.append("### [hardware]\n")
             out.append("The hardware is one component per role, each a table `[hardware.<role>]` with its "
-                       "`type` and keys (below); the flat keys of this table set the keys of the standard "
-                       "components (`encoder`, `dac`, `periods`, `friction`) and may not be mixed with a "
-                       "table of the same role. Defaults: the paper's hardware on the two-link arm; on a URDF "
-                       "arm the torque limits are the URDF's effort limits and friction is 0.\n")
+                       "`type` and keys (below, from the component's own defaults); the flat keys of this table "
+                       "set the keys of the standard components (`encoder`, `dac`, `periods`, `friction`) and "
+                       "may not be mixed with a table of the same role. Defaults of the flat keys: the paper's "
+                       "hardware on the two-link arm; on a URDF arm the torque limits are the URDF's effort "
+                       "limits and friction is 0.\n")
             out += _table("hardware.", hardware_flat_keys())
             for role in HARDWARE_ROLES:
-                for name, cls in components(role).items():
+                for name, cls in sorted(_builtin(components(role)).items()):
                     out.append(f"### [hardware.{role}] with type = \"{name}\"\n")
                     out.append(f"{_doc_line(cls)} (`{cls.__module__}.{cls.__name__}`)\n")
                     out += _table(f"hardware.{role}.", component_section(role, name))
             continue
         if sec == "plant":
-            for name, cls in components("plant").items():
+            for name, cls in sorted(_builtin(components("plant")).items()):
                 out.append(f"### [plant] with type = \"{name}\"\n")
                 out.append(f"{_doc_line(cls)} (`{cls.__module__}.{cls.__name__}`)\n")
                 keys_of = getattr(cls, "config_keys", None)
                 out += _table("plant.", {"type": SCHEMA["plant"]["type"], **(keys_of() if keys_of else component_keys(cls))})
             continue
         if sec == "controller":
-            for name, cls in components("controller").items():
+            laws = _builtin(components("controller"))
+            for name, cls in sorted(laws.items(), key=lambda kv: (kv[0] != "gsmc", kv[0])):
                 out.append(f"### [controller] with type = \"{name}\"" + (" (the default)" if name == "gsmc" else "") + "\n")
                 out.append(f"{_doc_line(cls)} (`{cls.__module__}.{cls.__name__}`)\n")
                 out += _table("controller.", controller_section(name, cls))
@@ -374,8 +394,8 @@ def schema_markdown() -> str:
     return "\n".join(out) + "\n"
 
 
-_BEGIN = "<!-- generated by python -m tvsmc.config_schema: begin -->"
-_END = "<!-- generated by python -m tvsmc.config_schema: end -->"
+_BEGIN = "<!-- generated by tools/gen_config_docs.py: begin -->"
+_END = "<!-- generated by tools/gen_config_docs.py: end -->"
 
 
 def write_docs(path: str | Path) -> bool:
@@ -390,7 +410,3 @@ def write_docs(path: str | Path) -> bool:
         atomic_write_text(path, new)
     return new != text
 
-
-if __name__ == "__main__":  # python -m tvsmc.config_schema docs/config.md
-    changed = write_docs(sys.argv[1])
-    print(f"{'wrote' if changed else 'unchanged'} {sys.argv[1]}")

@@ -209,7 +209,26 @@ def _build_controller(kp, ctl: dict, raw_keys: set, model, joints):
         key = keys[name]
         values[name] = (joints.sized(kp("controller", name), v) if key.kind == "joint"
                         else dict(v) if key.kind == "table" else v)
-    return _wrap(kp("controller"), lambda: cls(model=model, **values))
+    return _component(kp, "controller", ctl, keys, lambda: cls(model=model, **values))
+
+
+def _component(kp, sec: str, table: dict, keys: dict, build):
+    """Build a component; its own ValueError ``"Cls: field = v is invalid ..."`` is re-raised
+    naming the key path (``controller.tn = 0.9 is invalid ...``), with the value as given."""
+    try:
+        return build()
+    except _Err:
+        raise
+    except (ValueError, TypeError) as exc:
+        msg = str(exc)
+        m = re.match(r"^[A-Za-z_][\w.]*: ([A-Za-z_]\w*)", msg)
+        if m and m.group(1) in keys:
+            name = m.group(1)
+            rest = msg[m.end(1):]
+            if rest.startswith(" = ") and name in table and " is invalid" in rest:
+                rest = f" = {show(table[name])}" + rest[rest.index(" is invalid"):]
+            raise _Err(f"{kp(sec, name)}{rest}") from None
+        raise _Err(f"{kp(sec)}: {msg}") from None
 
 
 def _paper_base(plant) -> dict:
@@ -231,14 +250,15 @@ def _build_hardware(kp, hw: dict, plant, joints) -> Hardware:
     for role in HARDWARE_ROLES:
         table = hw.get(role)
         standard = _STANDARD[role]
-        if table is not None and table["type"] != standard.registered_name:
+        if table is not None:   # a component table: that class's own defaults, whatever the arm
             cls = lookup(role, table["type"], where=kp("hardware", role) + ".type")
             kwargs = {}
-        else:
+        else:                   # the flat keys: the standard component, from the arm's standard hardware
             cls, kwargs = standard, dict(base[role])
         keys = component_keys(cls)
         given = {f: (joints.sized(kp("hardware", k), hw[k]) if flat_keys[k].kind == "joint" else hw[k])
-                 for k, (r, f) in FLAT_KEYS.items() if r == role and k in hw}
+                 for k, (r, f) in FLAT_KEYS.items()
+                 if r == role and k in hw and hw[k] is not flat_keys[k].default}   # a filled default: the arm's
         if table is not None:
             path = kp("hardware", role) + "."
             given.update({k: (joints.sized(path + k, v) if keys[k].kind == "joint" else v)
@@ -361,7 +381,7 @@ def _hardware_section(where: str, raw) -> dict:
         table = raw[role]
         if not isinstance(table, dict):
             raise _bad(where + role, table, f"be a table ([hardware.{role}] with type = ...)")
-        mixed = sorted(k for k in out if FLAT_KEYS[k][0] == role)
+        mixed = sorted(k for k in out if k in FLAT_KEYS and FLAT_KEYS[k][0] == role)
         if mixed:
             raise _Err(f"{where}{role} and {where}{mixed[0]} are both given: set the {role} in one place (the flat "
                        f"key {mixed[0]} is [hardware.{role}] {FLAT_KEYS[mixed[0]][1]})")
@@ -369,6 +389,9 @@ def _hardware_section(where: str, raw) -> dict:
         cls = lookup(role, ctype, where=f"{where}{role}.type")
         given = check_section(f"{where}{role}.", component_section(role, cls.registered_name), table, fill=False)
         out[role] = {**given, "type": cls.registered_name}
+    for k, key in flat_schema.items():   # the defaults of the standard components (a sweep varies them)
+        if k not in out and FLAT_KEYS[k][0] not in out:
+            out[k] = key.default
     return out
 
 

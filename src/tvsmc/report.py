@@ -162,7 +162,7 @@ def _csv_text(o: ScenarioOutcome) -> str:
 
     for c in o.cases:
         for j, jm in enumerate(c.joints or [{}]):
-            w.writerow([o.name, c.label, c.forcing, cell(c.tf), cell(c.tn), cell(c.payload), c.status, c.diverging, j + 1,
+            w.writerow([o.name, c.label, c.forcing or "", cell(c.tf), cell(c.tn), cell(c.payload), c.status, c.diverging, j + 1,
                         *(cell(jm.get(k)) for k in JOINT_METRICS), *(cell(c.extras.get(k)) for k in extras)])
     return buf.getvalue()
 
@@ -180,7 +180,7 @@ def _rows(o: ScenarioOutcome) -> list[list[str]]:
 
     rows = []
     for c in o.cases:
-        head = [c.label, c.forcing, lst(c.tf), lst(c.tn), lst(c.payload)]
+        head = [c.label, c.forcing or "-", lst(c.tf), lst(c.tn), lst(c.payload)]
         if c.status != "ok":
             rows.append(head + ["-", c.status] + ["-"] * (len(_HEAD) - 7))
         if c.diverging:
@@ -212,8 +212,8 @@ the target" metric). Peak |u|: applied torque. Final |e|: at the end of the run.
 of u per second. Fig. 1 has one joint, the scalar ideal error of e' = -c e + f; its IAE and ITAE are exact."""
 
 
-def _md_cell(text: str) -> str:
-    return text.replace("|", "\\|")
+def _md_cell(text) -> str:
+    return "-" if text is None else str(text).replace("|", "\\|")
 
 
 _PAPER = ("Lu, Chiu and Chen, Time-varying sliding-mode control for finite-time convergence, Electrical "
