@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 
 from .compare import reproduce_builtin
+from .promise import reproduce_builtin as reproduce_promise
 from .simulate import add_output_options, run_scenarios
 
 
@@ -47,7 +48,7 @@ def names(requested: list[str]) -> list[str]:
                              f"run it with tvsmc {kind} {n} --out DIR")
         if n not in known:
             raise ValueError(f"reproduce: scenario {n!r} is not a built-in; available: "
-                             f"{', '.join(known + list(scenarios.COMPARISONS))} (or 'all')")
+                             f"{', '.join(known + list(scenarios.COMPARISONS) + list(scenarios.PROMISES))} (or 'all')")
         why = scenarios.missing(n)
         if why is not None:
             raise ValueError(f"reproduce: scenario {n!r} {why}")
@@ -59,10 +60,13 @@ def cmd_reproduce(args) -> int:
     from .simulate import out_dir
 
     out_dir(args)  # --out checked before anything runs
+    special = set(scenarios.COMPARISONS) | set(scenarios.PROMISES)
     comparisons = list(dict.fromkeys(n for n in args.names if n in scenarios.COMPARISONS))  # tvsmc reproduce compare
-    rest = [n for n in args.names if n not in scenarios.COMPARISONS]
-    todo = names(rest) if rest or not comparisons else []  # every name checked before anything runs
+    promises = list(dict.fromkeys(n for n in args.names if n in scenarios.PROMISES))  # ... compare_promise
+    rest = [n for n in args.names if n not in special]
+    todo = names(rest) if rest or not (comparisons or promises) else []  # every name checked before anything runs
     codes = [reproduce_builtin(n, args) for n in comparisons]
-    if todo or not comparisons:
+    codes += [reproduce_promise(n, args) for n in promises]
+    if todo or not (comparisons or promises):
         codes.append(run_scenarios([scenarios.load(n) for n in todo], args))
     return max(codes)

@@ -62,6 +62,7 @@ def cmd_scenarios(args) -> int:
     w = max(len(n) for n in every)
     for head, group in (("scenarios (tvsmc reproduce NAME)", scenarios.names()),
                         ("comparisons (tvsmc compare NAME)", list(scenarios.COMPARISONS)),
+                        ("equal promised time (tvsmc reproduce NAME)", list(scenarios.PROMISES)),
                         ("studies (tvsmc sweep NAME / tvsmc tune NAME --out DIR)", scenarios.studies())):
         print(head)
         for name in group:

@@ -1,0 +1,37 @@
+"""``tvsmc reproduce compare_promise``: the built-in equal-promised-time comparison (:mod:`tvsmc.promise`)."""
+
+from __future__ import annotations
+
+import json
+
+__all__ = ["reproduce_builtin"]
+
+
+def reproduce_builtin(name: str, args) -> int:
+    """``tvsmc reproduce compare_promise``: run the built-in, write its files, print the table (or JSON)."""
+    import sys
+    import time
+
+    from .. import scenarios
+    from ..promise import load_promise, record, run_promise, table_rows, write_promise
+    from .simulate import out_dir
+
+    t0 = time.perf_counter()
+    scn, cfg, doc = load_promise(scenarios.text(name), source=f"{name}.toml")
+    out = out_dir(args)
+    p = run_promise(scn, cfg, doc)
+    paths = {} if out is None else write_promise(p, out, figures=not getattr(args, "no_figures", False))
+    if args.json:
+        print(json.dumps(record(p)))
+    else:
+        head, rows = table_rows(p)
+        widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
+        print(f"{p.name}: promise {cfg['time']:g} s")
+        print("  " + "  ".join(h.ljust(w) for h, w in zip(head, widths)))
+        for r in rows:
+            print("  " + "  ".join(v.ljust(w) for v, w in zip(r, widths)))
+        for c in p.claims:
+            print(f"  {'PASS' if c['passed'] else 'FAIL'}  {c['claim']}")
+        where = f"report: {paths['md']}" if paths else "no files written"
+        print(f"{where} ({time.perf_counter() - t0:.1f} s)", file=sys.stdout)
+    return 0 if all(c["passed"] for c in p.claims) else 1
