@@ -1,0 +1,104 @@
+"""Levant and Livne's robust exact filtering differentiator, in a homogeneous discrete form.
+
+**Continuous filtering differentiator** (A. Levant and M. Livne, "Robust exact filtering
+differentiators", European Journal of Control 55 (2020) 33-44): differentiation
+order n, filtering order nf >= 1, total order N = n + nf; with w_1 the innovation,
+
+    w_m'      = -kap_(m-1) L^(m/(N+1)) |w_1|^((N-m+1)/(N+1)) sign(w_1) + w_(m+1),   m = 1..nf-1
+    w_nf'     = -kap_(nf-1) L^(nf/(N+1)) |w_1|^((n+1)/(N+1)) sign(w_1) + z_0 - f
+    z_j'      = -kap_(nf+j) L^((nf+j+1)/(N+1)) |w_1|^((n-j)/(N+1)) sign(w_1) + z_(j+1),  j = 0..n
+
+(z_(n+1) = 0), with kap the gains of the standard differentiator of order N
+(:func:`tvsmc.hardware.differentiator.levant_gains`: the filtering differentiator is the N-th
+order differentiator of the nf-times integrated signal, whose integrals w need not be formed).
+For |f^(n+1)| <= L it is exact after a finite transient, it keeps the standard accuracy
+|z_i - f^(i)| <= mu_i L^(i/(n+1)) eps^((n-i+1)/(n+1)) under a bounded noise of size eps, and
+it also filters out noise whose nf-fold integrals are small (high-frequency noise of any
+amplitude; Levant and Livne 2020). Valid for N <= 5 with the standard gains.
+
+**Discrete form** used here (:func:`fd_step`): the z chain exactly as in Livne and Levant
+(2014), with Taylor-like terms; the w chain (integrals of z_0 - f, no Taylor structure) by the
+explicit Euler rule (our reading of Levant and Livne 2020's discrete form: the
+Taylor terms belong to the z chain only; see the accuracy tests). With sampling step tau and
+e_k = w_1(t_k),
+
+    w_m(t_(k+1))  = w_m + tau (w_(m+1) - kap_(m-1) L^(m/(N+1)) |e_k|^((N-m+1)/(N+1)) sign(e_k))
+    w_nf(t_(k+1)) = w_nf + tau (z_0 - f_k - kap_(nf-1) ...)
+    z_j(t_(k+1))  = sum_(l=j..n) z_l tau^(l-j)/(l-j)! - tau kap_(nf+j) L^((nf+j+1)/(N+1)) |e_k|^((n-j)/(N+1)) sign(e_k)
+
+Every term has the homogeneity weight of its left-hand side (w_m weight N + 2 - m, z_j weight
+n + 1 - j, tau weight 1), so the scheme is homogeneous and, like the standard one, accurate to
+O(L tau^(n-i+1)) without noise (exact only asymptotically) and to O(eps^((n-i+1)/(n+1))) with it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import jit
+from ..control._fracpow import spow
+from .differentiator import MAX_ORDER, effective_gains
+
+__all__ = ["filtering_gains", "fd_step", "fd_run"]
+
+
+def filtering_gains(order: int, filtering_order: int, L) -> np.ndarray:
+    """Effective gains of :func:`fd_step` per joint, shape (m, N + 1), N = order + filtering_order.
+
+    Parameters
+    ----------
+    order : int
+        Differentiation order n >= 0.
+    filtering_order : int
+        Filtering order nf >= 1 (N = n + nf <= 5).
+    L : ndarray, shape (m,)
+        Lipschitz constants of f^(n) (> 0).
+    """
+    N = int(order) + int(filtering_order)
+    if int(filtering_order) < 1 or N > MAX_ORDER:
+        raise ValueError(f"filtering_gains: filtering_order = {filtering_order!r} is invalid: must be >= 1 with "
+                         f"order + filtering_order <= {MAX_ORDER} (order = {order!r})")
+    return effective_gains(N, L)
+
+
+@jit
+def fd_step(x, nf, f, tau, g):
+    """One step of the discrete filtering differentiator (module notes), in place.
+
+    Parameters
+    ----------
+    x : ndarray, shape (N + 1,)
+        State (w_1 ... w_nf, z_0 ... z_n) at t_k in, at t_(k+1) out.
+    nf : int
+        Filtering order (>= 1).
+    f : float
+        The sample f(t_k).
+    tau : float
+        Sampling step [s].
+    g : ndarray, shape (N + 1,)
+        Effective gains (:func:`filtering_gains`).
+    """
+    N = x.size - 1
+    n = N - nf
+    e = x[0]
+    for m in range(nf):
+        # x_m reads x_(m+1) (and f): ascending m overwrites in place
+        nxt = x[m + 1] - f if m == nf - 1 else x[m + 1]
+        x[m] = x[m] + tau * (nxt - g[m] * spow(e, (N - m) / (N + 1)))
+    for j in range(n + 1):
+        acc = 0.0
+        c = 1.0
+        for l in range(j, n + 1):
+            acc += x[nf + l] * c
+            c *= tau / (l - j + 1)
+        x[nf + j] = acc - tau * g[nf + j] * spow(e, (n - j) / (N + 1))
+
+
+@jit
+def fd_run(f, nf, tau, g, x0, out):
+    """Run :func:`fd_step` over samples ``f`` (T,) from ``x0``; the state at t_k into ``out`` (T, N+1)."""
+    x = x0.copy()
+    for k in range(f.size):
+        for j in range(x.size):
+            out[k, j] = x[j]
+        fd_step(x, nf, f[k], tau, g)
