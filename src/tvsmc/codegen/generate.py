@@ -88,6 +88,9 @@ def generate(controller, *, float32: bool = False, source: str = "") -> CCode:
         the range of float.
     """
     law = _LAWS.get(type(controller))
+    if getattr(controller, "discretisation", "explicit") != "explicit":
+        raise ValueError(f"controller.discretisation = {controller.discretisation!r} is not supported by codegen: "
+                         "the generated C has the explicit switch only")
     if law is None:
         raise ValueError(f"controller = {type(controller).__name__} is not supported by codegen; supported: "
                          f"{', '.join(SUPPORTED['controllers'])}")

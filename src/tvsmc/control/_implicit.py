@@ -49,10 +49,17 @@ import math
 
 from .._jit import jit
 
-__all__ = ["DISCRETISATIONS", "proj_box", "implicit_switch", "implicit_super_twisting"]
+__all__ = ["DISCRETISATIONS", "check_discretisation", "proj_box", "implicit_switch", "implicit_switch_i", "implicit_super_twisting"]
 
 #: Values of the ``discretisation`` field of the laws that have an implicit form.
 DISCRETISATIONS = ("explicit", "implicit")
+
+
+def check_discretisation(owner: str, value) -> None:
+    """Raise ``ValueError`` naming ``discretisation`` unless value is one of :data:`DISCRETISATIONS`."""
+    if value not in DISCRETISATIONS:
+        raise ValueError(f"{owner}: discretisation = {value!r} is invalid: must be one of "
+                         + ", ".join(repr(d) for d in DISCRETISATIONS))
 
 
 @jit
@@ -67,31 +74,40 @@ def _sgn(x):
 
 
 @jit
-def implicit_switch(M, K, gamma, h, sigma, xi):
-    """The implicit switch xi_i = proj(((M - h K) sigma)_i / (h gamma_i)) (module notes).
+def implicit_switch_i(M, K_i, gamma_i, h, sigma, i):
+    """The implicit switch of joint i: proj(((M - h K) sigma)_i / (h gamma_i)) (module notes).
 
     Parameters
     ----------
     M : ndarray, shape (n, n)
         The model's mass matrix M_hat(q_k).
-    K : ndarray, shape (n,)
-        Linear gains of the law.
-    gamma : ndarray, shape (n,)
-        Switching gains gamma_i (>= 0; gamma_i = 0 gives xi_i = sign, multiplied by 0).
+    K_i : float
+        Linear gain of joint i.
+    gamma_i : float
+        Switching gain of joint i (>= 0; 0 gives the sign, which the law multiplies by 0).
     h : float
         The sample period (>= 0; 0: the limit sgn((M sigma)_i)).
     sigma : ndarray, shape (n,)
         The sliding variable at t_k.
-    xi : ndarray, shape (n,)
-        Output: the switch in [-1, 1].
+    i : int
+
+    Returns
+    -------
+    float
+        xi_i in [-1, 1].
     """
-    n = sigma.size
-    for i in range(n):
-        w = -h * K[i] * sigma[i]
-        for j in range(n):
-            w += M[i, j] * sigma[j]
-        hg = h * gamma[i]
-        xi[i] = proj_box(w / hg) if hg > 0.0 else _sgn(w)
+    w = -h * K_i * sigma[i]
+    for j in range(sigma.size):
+        w += M[i, j] * sigma[j]
+    hg = h * gamma_i
+    return proj_box(w / hg) if hg > 0.0 else _sgn(w)
+
+
+@jit
+def implicit_switch(M, K, gamma, h, sigma, xi):
+    """:func:`implicit_switch_i` for every joint into ``xi`` (n,); K, gamma (n,)."""
+    for i in range(sigma.size):
+        xi[i] = implicit_switch_i(M, K[i], gamma[i], h, sigma, i)
 
 
 @jit

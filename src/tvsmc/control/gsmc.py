@@ -10,6 +10,11 @@ One controller, three forcing functions (none / exponential / time-varying), per
 
 with H p_hat = M_hat v' + C_hat v + g_hat (the linear-in-parameters model (4)).
 
+``discretisation = "implicit"`` replaces sat(sigma / phi) (or sgn) in (6) by the implicit
+switch xi_i = proj_[-1,1](((M_hat(q) - h K) sigma)_i / (h gamma_i)), h the period elapsed
+since the previous step (Acary and Brogliato 2010; :mod:`tvsmc.control._implicit`): the
+switch that puts the nominal sigma on 0 at the next sample.
+
 The compiled core :func:`gsmc_update` (with :func:`_gsmc_update` and :func:`_gsmc_torque`) is the one place these equations are written; the
 simulator's inner loop and :meth:`SlidingModeController.step` (for real hardware) both call
 it. The controller's state is explicit (a float array), so one controller object can drive
@@ -35,7 +40,8 @@ from .._validation import as_float_array, fmt, per_joint, require
 from ..forcing.exponential import rea_state
 from ..forcing.time_varying import tv_alpha, tv_state
 from ..forcing.zero import zero_state
-from ..plants.base import Manipulator, check_mass_matrix, plant_make_data, plant_regressor
+from ..plants.base import Manipulator, check_mass_matrix, plant_make_data, plant_mass, plant_regressor
+from ._implicit import DISCRETISATIONS, check_discretisation, implicit_switch_i
 from ._law import P_DOC
 from .base import Controller
 
@@ -54,6 +60,7 @@ class GSMCModel(NamedTuple):
     """
 
     sign_mode: bool          # sgn(sigma) instead of sat(sigma / phi)
+    implicit: bool           # the implicit switch of tvsmc.control._implicit instead of either
     joint: np.ndarray        # (7, n), rows JOINT_ROWS
     P: np.ndarray            # (m,) bounds on |p_hat - p|
     plant: tuple             # the controller's model of the arm (its compiled model, at p_hat)
@@ -95,7 +102,7 @@ def gsmc_init(model, t0, q, qd, q_d, qd_d, state):
 
 
 @jit(inline="always")
-def gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, pdata):
+def gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, pdata, Mw):
     """One step of the sliding control law (2), (3), (6).
 
     Parameters
@@ -113,19 +120,20 @@ def gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v,
         Output: torque command [N m].
     diag : ndarray, shape (3, n)
         Output: s, sigma, f.
-    v, vd : ndarray, shape (n,); H : ndarray, shape (n, m); pdata
-        Work arrays (pdata: the model plant's scratch, ``plant_make_data(model.plant)``).
+    v, vd : ndarray, shape (n,); H : ndarray, shape (n, m); pdata; Mw : ndarray, shape (n, n)
+        Work arrays (pdata: the model plant's scratch, ``plant_make_data(model.plant)``; Mw:
+        M_hat(q) for the implicit switch).
     """
     # the model's arrays are read here once and passed on as arguments: in compiled code each
     # read of an array field of a tuple costs a reference-count update, arguments cost none
     jp = model.joint
-    _gsmc_update(model.sign_mode, jp[0], jp[1], jp[2], jp[3], jp[4], jp[5], jp[6], model.P,
-                 model.plant, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, pdata)
+    _gsmc_update(model.sign_mode, model.implicit, jp[0], jp[1], jp[2], jp[3], jp[4], jp[5], jp[6], model.P,
+                 model.plant, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, pdata, Mw)
 
 
 @jit
-def _gsmc_update(sign_mode, kind, c_, K, D, phi_, tf, tn, P, plant, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u,
-                 diag, v, vd, H, pdata):
+def _gsmc_update(sign_mode, implicit, kind, c_, K, D, phi_, tf, tn, P, plant, t, q, qd, q_d, qd_d, qdd_d, state,
+                 new_state, u, diag, v, vd, H, pdata, Mw):
     """(2), (3) per joint, then the regressor and the torque (6); the arguments as in gsmc_update."""
     n = q.size
     tau = t - state[0]                                       # time since the start, for f
@@ -152,12 +160,18 @@ def _gsmc_update(sign_mode, kind, c_, K, D, phi_, tf, tn, P, plant, t, q, qd, q_
     new_state[0] = state[0]
     new_state[1] = t
     plant_regressor(plant, pdata, q, qd, v, vd, H)
-    _gsmc_torque(sign_mode, K, D, phi_, P, plant.p, H, diag, u)
+    if implicit:
+        plant_mass(plant, pdata, q, Mw)
+    _gsmc_torque(sign_mode, implicit, dt, Mw, K, D, phi_, P, plant.p, H, diag, u)
 
 
 @jit
-def _gsmc_torque(sign_mode, K, D, phi_, P, p_hat, H, diag, u):
-    """u = H p_hat - K sigma - Gamma sat(sigma / phi), gamma_i = D_i + sum_j |H_ij| P_j   (6)."""
+def _gsmc_torque(sign_mode, implicit, h, Mw, K, D, phi_, P, p_hat, H, diag, u):
+    """u = H p_hat - K sigma - Gamma sat(sigma / phi), gamma_i = D_i + sum_j |H_ij| P_j   (6).
+
+    With ``implicit`` the switch is the implicit one (Acary and Brogliato 2010) of
+    :func:`tvsmc.control._implicit.implicit_switch_i` over the period h, Mw = M_hat(q).
+    """
     n, m = H.shape
     for i in range(n):
         est = 0.0
@@ -167,7 +181,9 @@ def _gsmc_torque(sign_mode, K, D, phi_, P, p_hat, H, diag, u):
             gamma += abs(H[i, j]) * P[j]
         sigma = diag[1, i]
         phi = phi_[i]
-        if sign_mode or phi == 0.0:
+        if implicit:
+            sw = implicit_switch_i(Mw, K[i], gamma, h, diag[1], i)
+        elif sign_mode or phi == 0.0:
             sw = 1.0 if sigma > 0 else (-1.0 if sigma < 0 else 0.0)
         else:
             sw = min(1.0, max(-1.0, sigma / phi))
@@ -180,7 +196,7 @@ def _state_size(model, n):
 
 
 def _make_data(model, n):
-    return (np.empty(n), np.empty(n), np.empty((n, model.P.size)), plant_make_data(model.plant))
+    return (np.empty(n), np.empty(n), np.empty((n, model.P.size)), plant_make_data(model.plant), np.zeros((n, n)))
 
 
 def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
@@ -188,7 +204,8 @@ def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
 
 
 def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[0], data[1], data[2], data[3])
+    gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[0], data[1], data[2], data[3],
+                data[4])
 
 
 @register("controller", "gsmc", model=GSMCModel, state_size=_state_size, make_data=_make_data, init=_init,
@@ -221,6 +238,11 @@ class SlidingModeController(Controller):
         tn / tf when tn is None, in (0, 1) (default 0.5, the paper's tn = tf / 2).
     switching : {"sat", "sign"}
         sat(sigma/phi) (boundary layer) or sgn(sigma).
+    discretisation : {"explicit", "implicit"}
+        ``"explicit"`` (default, the paper's): the switch evaluated at the current sample;
+        ``"implicit"``: solved at the next sample, a projection onto [-1, 1] (Acary and
+        Brogliato 2010; :mod:`tvsmc.control._implicit`), over the period elapsed since the
+        previous step; it replaces sgn and sat, so phi and switching are then unused.
 
     Examples
     --------
@@ -250,6 +272,9 @@ class SlidingModeController(Controller):
     tn_ratio: float = param(0.5, lo=0, hi=1, lo_open=True, hi_open=True,
                             doc="tn / tf when tn is not given (the paper: tn = tf / 2)")
     switching: str = param("sat", kind="str", choices=tuple(SWITCHING), doc="switching term: sat(sigma / phi) or sgn(sigma)")
+    discretisation: str = param("explicit", kind="str", choices=DISCRETISATIONS,
+                                doc="switch at the current sample (explicit, the paper's) or solved at the next one "
+                                    "(implicit: Acary and Brogliato 2010; phi and switching then unused)")
     _compiled_cache: GSMCModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -263,6 +288,7 @@ class SlidingModeController(Controller):
             raise ValueError(f"{owner}: forcing = {self.forcing!r} is invalid: must be one of {sorted(FORCING_KINDS)}")
         if self.switching not in SWITCHING:
             raise ValueError(f"{owner}: switching = {self.switching!r} is invalid: must be one of {sorted(SWITCHING)}")
+        check_discretisation(owner, self.discretisation)
         c = per_joint(owner, "c", self.c, n, lambda a: a > 0, "be > 0 [1/s]")
         K = per_joint(owner, "K", self.K, n, lambda a: a > 0, "be > 0")
         D = per_joint(owner, "D", self.D, n, lambda a: a >= 0, "be >= 0 [N m]")
@@ -290,7 +316,7 @@ class SlidingModeController(Controller):
         for name, arr in (("c", c), ("K", K), ("D", D), ("phi", phi), ("tf", tf), ("tn", tn), ("P", P)):
             object.__setattr__(self, name, arr)
         kind = np.full(n, float(FORCING_KINDS[self.forcing]))
-        model = GSMCModel(SWITCHING[self.switching] == 1, np.stack([kind, c, K, D, phi, tf, tn]), P,
+        model = GSMCModel(SWITCHING[self.switching] == 1, self.discretisation == "implicit", np.stack([kind, c, K, D, phi, tf, tn]), P,
                           self.model.compiled())
         object.__setattr__(self, "_compiled_cache", model)
 
@@ -313,7 +339,8 @@ class SlidingModeController(Controller):
     def to_dict(self) -> dict:
         return {"model": self.model, "forcing": self.forcing, "c": self.c, "K": self.K, "D": self.D,
                 "P": dict(zip(self.model.parameter_names, self.P.tolist())), "phi": self.phi, "tf": self.tf,
-                "tn": self.tn, "tn_ratio": self.tn_ratio, "switching": self.switching}
+                "tn": self.tn, "tn_ratio": self.tn_ratio, "switching": self.switching,
+                "discretisation": self.discretisation}
 
     __eq__ = params_eq
     __hash__ = params_hash

@@ -15,8 +15,11 @@ and Chen 2010). With V = s^T M s / 2 and M' - 2C skew, V' <= -s^T K s - sum_i et
 outside the boundary layer: s reaches the layer in finite time, then e -> 0 like exp(-lam t).
 
 Unlike GSMC, s(0) = e'(0) + lam e(0) is not 0 for a step: there is a *reaching phase*.
-The law has no state (state_size 0): it is a static function of the measurement and the
-reference.
+The explicit law has no state (state_size 0): it is a static function of the measurement and
+the reference. ``discretisation = "implicit"`` replaces sat(s / phi) (or sgn) by the implicit
+switch xi_i = proj_[-1,1](((M_hat(q) - h K) s)_i / (h k_i)) over the period h since the
+previous step (Acary and Brogliato 2010; :mod:`tvsmc.control._implicit`); its state is then
+``[t_prev]`` (state_size 1).
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ from .._jit import jit
 from .._params import params_eq, params_hash
 from .._registry import param, register
 from .._validation import per_joint
-from ..plants.base import Manipulator, plant_make_data, plant_regressor
+from ..plants.base import Manipulator, plant_make_data, plant_mass, plant_regressor
+from ._implicit import DISCRETISATIONS, check_discretisation, implicit_switch_i
 from ._law import D_DOC as _D_DOC, P_DOC as _P_DOC, SWITCHING, parameter_bounds, require_model, switch
 from .base import Controller
 
@@ -40,6 +44,7 @@ class SMCModel(NamedTuple):
     """Compiled model of :class:`ConventionalSMC` (per-joint arrays of shape (n,))."""
 
     sign_mode: bool
+    implicit: bool           # the implicit switch (tvsmc.control._implicit)
     lam: np.ndarray
     K: np.ndarray
     D: np.ndarray
@@ -50,9 +55,17 @@ class SMCModel(NamedTuple):
 
 
 @jit(inline="always")
-def smc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, v, vd, H):
-    """One period of the conventional SMC law (module docstring); diag row 0 is s."""
+def smc_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, Mw):
+    """One period of the conventional SMC law (module docstring); diag row 0 is s.
+
+    ``state``/``new_state`` (length 1: t_prev) and ``Mw`` (n, n) are used by the implicit form only.
+    """
     n = q.size
+    implicit = model.implicit
+    h = 0.0
+    if implicit:
+        h = t - state[0]
+        new_state[0] = t
     lam_, K, D, eta, phi, P, sign_mode = model.lam, model.K, model.D, model.eta, model.phi, model.P, model.sign_mode
     m = P.size
     for i in range(n):
@@ -63,6 +76,8 @@ def smc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, v, vd, H):
         v[i] = qd_d[i] - lam * e
         vd[i] = qdd_d[i] - lam * ed
     plant_regressor(model.plant, pdata, q, qd, v, vd, H)
+    if implicit:
+        plant_mass(model.plant, pdata, q, Mw)
     p_hat = model.plant.p
     for i in range(n):
         est = 0.0
@@ -71,18 +86,30 @@ def smc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, v, vd, H):
             est += H[i, j] * p_hat[j]
             k += abs(H[i, j]) * P[j]
         s = diag[0, i]
-        u[i] = est - K[i] * s - k * switch(s, phi[i], sign_mode)
+        sw = implicit_switch_i(Mw, K[i], k, h, diag[0], i) if implicit else switch(s, phi[i], sign_mode)
+        u[i] = est - K[i] * s - k * sw
+
+
+def _state_size(model, n):
+    return 1 if model.implicit else 0
 
 
 def _make_data(model, n):
-    return (plant_make_data(model.plant), np.empty(n), np.empty(n), np.empty((n, model.P.size)))
+    return (plant_make_data(model.plant), np.empty(n), np.empty(n), np.empty((n, model.P.size)), np.zeros((n, n)))
+
+
+def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
+    if model.implicit:
+        state[0] = t0
 
 
 def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    smc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
+    smc_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1], data[2], data[3],
+               data[4])
 
 
-@register("controller", "smc", model=SMCModel, state_size=0, make_data=_make_data, update=_update)
+@register("controller", "smc", model=SMCModel, state_size=_state_size, make_data=_make_data, init=_init,
+          update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class ConventionalSMC(Controller):
     """Conventional SMC, s = e' + lam e, regressor-based equivalent control (Slotine and Li 1991).
@@ -105,6 +132,9 @@ class ConventionalSMC(Controller):
     phi : float or ndarray, shape (n,)
         Boundary-layer thickness [rad/s], >= 0 (0: sign function).
     switching : {"sat", "sign"}
+    discretisation : {"explicit", "implicit"}
+        The switch at the current sample (default) or solved at the next one (module notes;
+        phi and switching then unused).
 
     Examples
     --------
@@ -128,6 +158,9 @@ class ConventionalSMC(Controller):
                             doc="reaching margin eta of s s' <= -eta |s|")
     phi: np.ndarray = param(1.0, kind="joint", unit="rad/s", lo=0, doc="boundary layer of sat(s / phi) (0: sign function)")
     switching: str = param("sat", kind="str", choices=("sat", "sign"), doc="switching term: sat(s / phi) or sgn(s)")
+    discretisation: str = param("explicit", kind="str", choices=DISCRETISATIONS,
+                                doc="switch at the current sample (explicit) or solved at the next one "
+                                    "(implicit: Acary and Brogliato 2010; phi and switching then unused)")
     _compiled_cache: SMCModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -136,6 +169,7 @@ class ConventionalSMC(Controller):
         n = self.model.n
         if self.switching not in SWITCHING:
             raise ValueError(f"{o}: switching = {self.switching!r} is invalid: must be one of {sorted(SWITCHING)}")
+        check_discretisation(o, self.discretisation)
         vals = {"lam": per_joint(o, "lam", self.lam, n, lambda a: a > 0, "be > 0 [1/s]"),
                 "K": per_joint(o, "K", self.K, n, lambda a: a > 0, "be > 0 [N m s/rad]"),
                 "D": per_joint(o, "D", self.D, n, lambda a: a >= 0, "be >= 0 [N m]"),
@@ -145,7 +179,7 @@ class ConventionalSMC(Controller):
         for k, v in vals.items():
             object.__setattr__(self, k, v)
         object.__setattr__(self, "_compiled_cache", SMCModel(
-            SWITCHING[self.switching] == 1, vals["lam"], vals["K"], vals["D"], vals["eta"], vals["phi"], vals["P"],
+            SWITCHING[self.switching] == 1, self.discretisation == "implicit", vals["lam"], vals["K"], vals["D"], vals["eta"], vals["phi"], vals["P"],
             plant))
 
     @property
@@ -154,7 +188,7 @@ class ConventionalSMC(Controller):
 
     @property
     def state_size(self) -> int:
-        return 0
+        return 1 if self.discretisation == "implicit" else 0
 
     @property
     def diag_names(self) -> tuple[str, ...]:
@@ -167,7 +201,7 @@ class ConventionalSMC(Controller):
     def to_dict(self) -> dict:
         return {"model": self.model, "lam": self.lam, "K": self.K, "D": self.D,
                 "P": dict(zip(self.model.parameter_names, self.P.tolist())), "eta": self.eta, "phi": self.phi,
-                "switching": self.switching}
+                "switching": self.switching, "discretisation": self.discretisation}
 
     __eq__ = params_eq
     __hash__ = params_hash

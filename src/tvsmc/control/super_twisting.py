@@ -20,6 +20,12 @@ explicit (forward) Euler rule over the elapsed time, z_k = z_(k-1) - (t_k - t_(k
 sgn(s_(k-1)), with z_0 = 0; the command at t_k uses z_k and s_k. The discrete-time accuracy
 is |s| = O(Ts^2) for the ideal system (Levant 1993).
 
+``discretisation = "implicit"`` (B. Brogliato, A. Polyakov and D. Efimov, IEEE TAC 65 (2020)
+3707-3713; :func:`tvsmc.control._implicit.implicit_super_twisting`): s and the switch are
+taken at the next sample, h = t_k - t_(k-1): z_(k+1) = z_k - h k2 xi, xi in Sgn(s_(k+1)) with
+s_(k+1) = s_k + h (-k1 sig(s_(k+1))^(1/2) + z_(k+1)), and the command uses w = -k1
+sig(s_(k+1))^(1/2) + z_(k+1); the state's z is then z_(k+1) (diag row z the same).
+
 State layout (length 1 + 2 n): ``[t_prev, z (n), s_prev (n)]``. Units: s in rad/s, k1 in
 (rad/s)^(1/2) / s, k2 in rad/s^3.
 """
@@ -38,6 +44,7 @@ from .._params import params_eq, params_hash
 from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_inverse_dynamics, plant_make_data
+from ._implicit import DISCRETISATIONS, check_discretisation, implicit_super_twisting
 from ._law import require_model
 from .base import Controller
 
@@ -51,6 +58,7 @@ class STModel(NamedTuple):
     k1: np.ndarray
     k2: np.ndarray
     plant: tuple
+    implicit: bool = False   # the implicit step of Brogliato, Polyakov and Efimov (2020)
 
 
 @jit
@@ -75,9 +83,13 @@ def st_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, dia
         c = c_[i]
         e = q[i] - q_d[i]
         ed = qd[i] - qd_d[i]
-        z = state[1 + i] - dt * k2[i] * _sgn(state[1 + n + i])    # forward Euler of z' = -k2 sgn(s)
         s = ed + c * e
-        w = -k1[i] * math.sqrt(abs(s)) * _sgn(s) + z
+        if model.implicit:
+            s1, z, _ = implicit_super_twisting(s, state[1 + i], dt, k1[i], k2[i])
+            w = -k1[i] * math.sqrt(abs(s1)) * _sgn(s1) + z
+        else:
+            z = state[1 + i] - dt * k2[i] * _sgn(state[1 + n + i])    # forward Euler of z' = -k2 sgn(s)
+            w = -k1[i] * math.sqrt(abs(s)) * _sgn(s) + z
         a[i] = qdd_d[i] - c * ed + w
         diag[0, i] = s
         diag[1, i] = z
@@ -119,6 +131,9 @@ class SuperTwistingSMC(Controller):
         Gain of the sig(s)^(1/2) term [(rad/s)^(1/2)/s], > 0.
     k2 : float or ndarray, shape (n,)
         Gain of the integral sign term [rad/s^3], > 0 (> L, the bound on the perturbation's rate).
+    discretisation : {"explicit", "implicit"}
+        Forward Euler of z with the switch at the current sample (default), or the implicit
+        step of Brogliato, Polyakov and Efimov 2020 (module notes).
 
     Examples
     --------
@@ -134,18 +149,23 @@ class SuperTwistingSMC(Controller):
     k1: np.ndarray = param(15.0, kind="joint", unit="(rad/s)^(1/2)/s", lo=0, lo_open=True,
                            doc="gain of -k1 sig(s)^(1/2) (Levant 1993; 1.5 sqrt(L) for |perturbation rate| <= L)")
     k2: np.ndarray = param(110.0, kind="joint", unit="rad/s^3", lo=0, lo_open=True, doc="gain of z' = -k2 sgn(s) (1.1 L)")
+    discretisation: str = param("explicit", kind="str", choices=DISCRETISATIONS,
+                                doc="explicit (forward Euler) or implicit (Brogliato, Polyakov and Efimov 2020) "
+                                    "super-twisting step")
     _compiled_cache: STModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         o = "SuperTwistingSMC"
         plant = require_model(o, self.model)
         n = self.model.n
+        check_discretisation(o, self.discretisation)
         vals = {"c": per_joint(o, "c", self.c, n, lambda a: a > 0, "be > 0 [1/s]"),
                 "k1": per_joint(o, "k1", self.k1, n, lambda a: a > 0, "be > 0 [(rad/s)^(1/2)/s]"),
                 "k2": per_joint(o, "k2", self.k2, n, lambda a: a > 0, "be > 0 [rad/s^3]")}
         for k, v in vals.items():
             object.__setattr__(self, k, v)
-        object.__setattr__(self, "_compiled_cache", STModel(vals["c"], vals["k1"], vals["k2"], plant))
+        object.__setattr__(self, "_compiled_cache", STModel(vals["c"], vals["k1"], vals["k2"], plant,
+                                                              self.discretisation == "implicit"))
 
     @property
     def n(self) -> int:
@@ -164,7 +184,7 @@ class SuperTwistingSMC(Controller):
         return self._compiled_cache
 
     def to_dict(self) -> dict:
-        return {"model": self.model, "c": self.c, "k1": self.k1, "k2": self.k2}
+        return {"model": self.model, "c": self.c, "k1": self.k1, "k2": self.k2, "discretisation": self.discretisation}
 
     def with_gain(self, name: str, value: float, q_ref=None) -> "SuperTwistingSMC":
         """``name = "L"``: the perturbation-rate bound, k1 = 1.5 sqrt(L), k2 = 1.1 L (Levant 2003);
