@@ -37,16 +37,26 @@ tau kap_j L^((j+1)/(n+1)) |e|^((n-j)/(n+1)) with |e| ~ L tau^(n+1). Even a polyn
 <= n started on it (a fixed point in exact arithmetic: the Taylor terms are exact and e_k = 0)
 drifts into that band, because the fractional power amplifies the round-off of e_k. With
 L = 0 the corrections vanish and the scheme is the Taylor predictor, exact on such polynomials.
+
+**As a sensor** (:func:`levant_measure`): fed by the quantised encoder angle
+(:func:`tvsmc.hardware.encoder.encoder_angle`, an error of at most delta / 2: eps = delta / 2);
+at period k it reports the encoder angle and z_1(t_k) (the state before the sample of t_k is
+used, Livne and Levant's z(t_k)), then advances the state with that sample over tau = Ts. The
+state starts at (q(0), 0, ..., 0): the arm at rest.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
 from .._jit import jit
 from ..control._fracpow import spow
+from .encoder import encoder_angle
 
-__all__ = ["LAM_RECURSIVE", "MAX_ORDER", "levant_gains", "effective_gains", "hd_step", "hd_run"]
+__all__ = ["LAM_RECURSIVE", "MAX_ORDER", "levant_gains", "effective_gains", "hd_step", "hd_run", "LevantSensorModel",
+           "levant_make_data", "levant_measure"]
 
 #: Levant's (2003) gains lam_0 ... lam_5 of the recursive form (for orders n <= 5).
 LAM_RECURSIVE = (1.1, 1.5, 2.0, 3.0, 5.0, 8.0)
@@ -134,3 +144,31 @@ def hd_run(f, tau, g, z0, out):
         for j in range(z.size):
             out[k, j] = z[j]
         hd_step(z, f[k], tau, g)
+
+
+# ------------------------------------------------------------------------------ sensor component
+class LevantSensorModel(NamedTuple):
+    """Compiled differentiator sensor: encoder step delta [rad] (0: exact angles), gains (n, order + 1)."""
+
+    delta: float
+    g: np.ndarray
+
+
+def levant_make_data(model, q0):
+    """Per joint i: ``data[i] = (q(0), z_0 ... z_n)``, z started at (q(0), 0, ..., 0) (at rest)."""
+    n = q0.size
+    data = np.zeros((n, model.g.shape[1] + 1))
+    for i in range(n):
+        data[i, 0] = q0[i]
+        data[i, 1] = q0[i]
+    return data
+
+
+def levant_measure(model, data, k, t, Ts, q, qd, u, qm, qdm):
+    """The encoder angle and z_1 at t_k; then the step of :func:`hd_step` with that angle."""
+    for i in range(q.size):
+        y = encoder_angle(q[i], data[i, 0], model.delta)
+        qm[i] = y
+        z = data[i, 1:]
+        qdm[i] = z[1]
+        hd_step(z, y, Ts, model.g[i])

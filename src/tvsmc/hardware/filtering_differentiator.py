@@ -33,13 +33,16 @@ O(L tau^(n-i+1)) without noise (exact only asymptotically) and to O(eps^((n-i+1)
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .._jit import jit
 from ..control._fracpow import spow
 from .differentiator import MAX_ORDER, effective_gains
+from .encoder import encoder_angle
 
-__all__ = ["filtering_gains", "fd_step", "fd_run"]
+__all__ = ["filtering_gains", "fd_step", "fd_run", "FilteringSensorModel", "filtering_make_data", "filtering_measure"]
 
 
 def filtering_gains(order: int, filtering_order: int, L) -> np.ndarray:
@@ -102,3 +105,33 @@ def fd_run(f, nf, tau, g, x0, out):
         for j in range(x.size):
             out[k, j] = x[j]
         fd_step(x, nf, f[k], tau, g)
+
+
+# ------------------------------------------------------------------------------ sensor component
+class FilteringSensorModel(NamedTuple):
+    """Compiled filtering-differentiator sensor: encoder step delta [rad], nf, gains (n, N + 1)."""
+
+    delta: float
+    nf: int
+    g: np.ndarray
+
+
+def filtering_make_data(model, q0):
+    """Per joint i: ``data[i] = (q(0), w_1 ... w_nf, z_0 ... z_n)``, w = 0, z = (q(0), 0, ..., 0)."""
+    n = q0.size
+    data = np.zeros((n, model.g.shape[1] + 1))
+    for i in range(n):
+        data[i, 0] = q0[i]
+        data[i, 1 + model.nf] = q0[i]
+    return data
+
+
+def filtering_measure(model, data, k, t, Ts, q, qd, u, qm, qdm):
+    """The encoder angle and z_1 at t_k; then the step of :func:`fd_step` with that angle."""
+    nf = model.nf
+    for i in range(q.size):
+        y = encoder_angle(q[i], data[i, 0], model.delta)
+        qm[i] = y
+        x = data[i, 1:]
+        qdm[i] = x[nf + 1]
+        fd_step(x, nf, y, Ts, model.g[i])

@@ -28,15 +28,25 @@ N = F + a I (N^2 = 0, so exp(F s) = exp(-a s) (I + N s))::
 
 (:func:`hgo_coefficients`; gm by its series for a T < 1, which avoids the cancellation of the
 closed forms). Stable for every T > 0.
+
+**As a sensor** (:func:`observer_measure`): y is the quantised encoder angle
+(:func:`tvsmc.hardware.encoder.encoder_angle`); phi comes from the controller-side model of the
+arm (``plant_accel`` of its compiled model) at the estimate, for the torque applied over the
+period that just ended (the sensor role's ``u``). The estimate starts at (q(0), 0): at rest.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
+
+import numpy as np
 
 from .._jit import jit
+from ..plants.base import plant_accel, plant_make_data
+from .encoder import encoder_angle
 
-__all__ = ["N_COEF", "hgo_coefficients", "hgo_step"]
+__all__ = ["N_COEF", "hgo_coefficients", "hgo_step", "ObserverSensorModel", "observer_make_data", "observer_measure"]
 
 #: Coefficients per joint: exp(F T) (4, row major), G0 Gy (2), G0 Gphi (2), G1 Gy (2).
 N_COEF = 10
@@ -118,3 +128,49 @@ def hgo_step(coef, q_hat, qd_hat, y_prev, y, phi):
     dy = y - y_prev
     return (coef[0] * q_hat + coef[1] * qd_hat + coef[4] * y_prev + coef[6] * phi + coef[8] * dy,
             coef[2] * q_hat + coef[3] * qd_hat + coef[5] * y_prev + coef[7] * phi + coef[9] * dy)
+
+
+# ------------------------------------------------------------------------------ sensor component
+class ObserverSensorModel(NamedTuple):
+    """Compiled observer sensor: encoder step delta [rad], eps (n,) [s], the model's compiled plant."""
+
+    delta: float
+    eps: np.ndarray
+    plant: tuple
+
+
+def observer_make_data(model, q0):
+    """(state (6, n), coefficients (n, N_COEF), the model plant's scratch).
+
+    State rows: 0 encoder zero q(0), 1 q_hat, 2 qd_hat, 3 previous angle sample, 4 phi,
+    5 (column 0) the period the coefficients were computed for (0: not yet).
+    """
+    n = q0.size
+    st = np.zeros((6, n))
+    for i in range(n):
+        st[0, i] = q0[i]
+        st[1, i] = q0[i]
+        st[3, i] = q0[i]
+    return st, np.zeros((n, N_COEF)), plant_make_data(model.plant)
+
+
+def observer_measure(model, data, k, t, Ts, q, qd, u, qm, qdm):
+    """The encoder angle and qd_hat(t_k): the estimate advanced over the period that just ended.
+
+    ``u`` is the torque applied over [t_(k-1), t_k] (zeros at k = 0, when nothing is advanced).
+    """
+    st, coef, pdata = data
+    n = q.size
+    for i in range(n):
+        qm[i] = encoder_angle(q[i], st[0, i], model.delta)
+    if k > 0:
+        if st[5, 0] != Ts:
+            for i in range(n):
+                hgo_coefficients(model.eps[i], Ts, coef[i])
+            st[5, 0] = Ts
+        plant_accel(model.plant, pdata, st[1], st[2], u, st[4])     # phi at t_(k-1) for the applied u
+        for i in range(n):
+            st[1, i], st[2, i] = hgo_step(coef[i], st[1, i], st[2, i], st[3, i], qm[i], st[4, i])
+    for i in range(n):
+        st[3, i] = qm[i]
+        qdm[i] = st[2, i]
