@@ -47,6 +47,15 @@ FILES = {
     "section_str.toml": 'name = "x"\ncontroller = "fast"\n[[cases]]\nlabel = "a"\n',
     "case_key.toml": 'name = "x"\n[[cases]]\nlabel = "a"\nspeed = 3\n',
     "ok.toml": _OK,
+    # issue 15: velocity estimators and implicit discretisation
+    "diff_order.toml": 'name = "x"\n[hardware.sensor]\ntype = "differentiator"\norder = 0\n[[cases]]\nlabel = "a"\n',
+    "diff_L.toml": 'name = "x"\n[hardware.sensor]\ntype = "differentiator"\nL = -5.0\n[[cases]]\nlabel = "a"\n',
+    "filt_order.toml": ('name = "x"\n[hardware.sensor]\ntype = "filtering_differentiator"\norder = 3\n'
+                        'filtering_order = 3\n[[cases]]\nlabel = "a"\n'),
+    "obs_eps.toml": 'name = "x"\n[hardware.sensor]\ntype = "observer"\neps = 0.0\n[[cases]]\nlabel = "a"\n',
+    "implicit_ct.toml": ('name = "x"\n[controller]\ntype = "computed_torque"\ndiscretisation = "implicit"\n'
+                         '[[cases]]\nlabel = "a"\n'),
+    "disc_word.toml": 'name = "x"\n[controller]\ndiscretisation = "backward"\n[[cases]]\nlabel = "a"\n',
     "afile": "not a folder",
 }
 
@@ -97,6 +106,12 @@ BAD: list[tuple[str, list[str], str]] = [
     ("design-unknown-flag", ["design", "--c", "10", "--e0", "-1", "--tf", "0.8", "--bogus"], "--bogus"),
     # ---------------------------------------------------------------- simulate
     ("simulate-no-config", ["simulate"], "CONFIG"),
+    ("simulate-diff-order", ["simulate", f"{D}/diff_order.toml"], "hardware.sensor.order = 0"),
+    ("simulate-diff-L", ["simulate", f"{D}/diff_L.toml"], "hardware.sensor.L = -5"),
+    ("simulate-filt-order", ["simulate", f"{D}/filt_order.toml"], "filtering_order = 3"),
+    ("simulate-obs-eps", ["simulate", f"{D}/obs_eps.toml"], "hardware.sensor.eps = 0"),
+    ("simulate-implicit-no-form", ["simulate", f"{D}/implicit_ct.toml"], "controller.discretisation"),
+    ("simulate-disc-word", ["simulate", f"{D}/disc_word.toml"], "discretisation = 'backward'"),
     ("simulate-missing", ["simulate", f"{D}/missing.toml"], "missing.toml"),
     ("simulate-dir", ["simulate", D], "{d}"),
     ("simulate-empty", ["simulate", f"{D}/empty.toml"], "name"),

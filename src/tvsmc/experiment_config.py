@@ -224,7 +224,7 @@ def _paper_base(plant) -> dict:
             "disturbance": {}}
 
 
-def _build_hardware(kp, hw: dict, plant, joints) -> Hardware:
+def _build_hardware(kp, hw: dict, plant, joints, model=None) -> Hardware:
     base = _paper_base(plant)
     flat_keys = hardware_flat_keys()
     parts = {}
@@ -244,6 +244,8 @@ def _build_hardware(kp, hw: dict, plant, joints) -> Hardware:
             given.update({k: (joints.sized(path + k, v) if keys[k].kind == "joint" else v)
                           for k, v in table.items() if k != "type"})
         kwargs.update(given)
+        if model is not None and "model" in {f.name for f in dataclasses.fields(cls)} and "model" not in keys:
+            kwargs["model"] = model     # context field (e.g. a model-based observer): the controller's model
         parts[role] = _wrap(kp("hardware", role) if table is not None else kp("hardware"), lambda: cls(**kwargs))
     return _wrap(kp("hardware"), lambda: Hardware(**parts))
 
@@ -274,7 +276,7 @@ def _build_closed_loop(kp, s: dict, raw_ctl_keys: set, base_dir: Path | None = N
         reference = _wrap(kp("reference"), lambda: CircleReference(
             plant.l1, plant.l2, tuple(ref["center"]), ref["radius"], ref["omega"], ref["elbow"], ref["t_blend"],
             tuple(np.broadcast_to(qs, (n,))), ref["workspace_margin"]))
-    hardware = _build_hardware(kp, s["hardware"], plant, joints)
+    hardware = _build_hardware(kp, s["hardware"], plant, joints, model)
     timed = ctl["type"] == "gsmc" and controller.forcing == "time_varying"
     forcing = controller.forcing if ctl["type"] == "gsmc" else None
     tf = _scalar_or_list(controller.tf) if timed else None

@@ -10,6 +10,10 @@ from .dac import TorqueDac
 from .delay import PeriodDelay
 from .friction import Friction
 from .sensor import EncoderSensor
+from .differentiator import LevantDifferentiator            # registers "differentiator"
+from .filtering_differentiator import FilteringDifferentiator  # registers "filtering_differentiator"
+from .observer import VelocityObserver                      # registers "observer"
 
 __all__ = ["Hardware", "Sensor", "Actuator", "Delay", "Disturbance", "EncoderSensor", "TorqueDac", "PeriodDelay",
-           "Friction", "VELOCITY_MODES", "FLAT_KEYS"]
+           "Friction", "VELOCITY_MODES", "FLAT_KEYS", "LevantDifferentiator", "FilteringDifferentiator",
+           "VelocityObserver"]

@@ -47,16 +47,22 @@ state starts at (q(0), 0, ..., 0): the arm at rest.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from .._jit import jit
+from .._params import params_eq, params_hash
+from .._registry import param, register
+from .._validation import as_float_array, require, require_int
 from ..control._fracpow import spow
+from .base import Sensor
 from .encoder import encoder_angle
 
 __all__ = ["LAM_RECURSIVE", "MAX_ORDER", "levant_gains", "effective_gains", "hd_step", "hd_run", "LevantSensorModel",
-           "levant_make_data", "levant_measure"]
+           "levant_make_data", "levant_measure", "LevantDifferentiator"]
 
 #: Levant's (2003) gains lam_0 ... lam_5 of the recursive form (for orders n <= 5).
 LAM_RECURSIVE = (1.1, 1.5, 2.0, 3.0, 5.0, 8.0)
@@ -172,3 +178,63 @@ def levant_measure(model, data, k, t, Ts, q, qd, u, qm, qdm):
         z = data[i, 1:]
         qdm[i] = z[1]
         hd_step(z, y, Ts, model.g[i])
+
+
+def _encoder_step(owner: str, counts_per_rev) -> float:
+    require_int(owner, "counts_per_rev", counts_per_rev, or_none=True)
+    return 0.0 if counts_per_rev is None else 2.0 * math.pi / counts_per_rev
+
+
+def _per_joint_L(owner: str, L, n: int, unit: str) -> np.ndarray:
+    arr = as_float_array(owner, "L", L)
+    require(arr > 0, owner, "L", arr, f"be > 0 [{unit}]")
+    if arr.ndim == 0:
+        return np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{owner}: L has shape {arr.shape}, expected a scalar or ({n},) for {n} joints")
+    return arr
+
+
+@register("sensor", "differentiator", model=LevantSensorModel, make_data=levant_make_data, measure=levant_measure)
+@dataclass(frozen=True, slots=True, eq=False)
+class LevantDifferentiator(Sensor):
+    """Encoders, and joint rates from Levant's robust exact differentiator (module notes).
+
+    Parameters
+    ----------
+    counts_per_rev : int or None
+        Encoder counts per revolution after quadrature (default 8192); None: exact angles.
+    order : int
+        Differentiator order n in [1, 5] (default 2): estimates of q, q', ..., q^(n).
+    L : float or ndarray, shape (n_joints,)
+        Bound on |q^(order+1)| per joint [rad/s^(order+1)], > 0 (default 2000).
+
+    Examples
+    --------
+    >>> LevantDifferentiator(order=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: LevantDifferentiator: order = 0 is invalid: must be an integer in [1, 5]
+    """
+
+    counts_per_rev: int | None = param(8192, kind="int", lo=1, allow_false=True,
+                                       doc="encoder counts per revolution after quadrature (false: exact angles)")
+    order: int = param(2, kind="int", lo=1, hi=MAX_ORDER,
+                       doc="differentiator order n (Levant 2003; gains 1.1, 1.5, 2, 3, 5, 8)")
+    L: np.ndarray = param(2000.0, kind="joint", unit="rad/s^(order+1)", lo=0, lo_open=True,
+                          doc="bound L on |q^(order+1)| (Lipschitz constant of q^(order)) per joint")
+
+    def __post_init__(self) -> None:
+        o = "LevantDifferentiator"
+        _encoder_step(o, self.counts_per_rev)
+        require_int(o, "order", self.order, 1, MAX_ORDER)
+        arr = as_float_array(o, "L", self.L)
+        require(arr > 0, o, "L", arr, "be > 0 [rad/s^(order+1)]")
+        object.__setattr__(self, "L", float(arr) if arr.ndim == 0 else arr)   # a scalar: every joint
+
+    def compiled(self, n: int) -> LevantSensorModel:
+        L = _per_joint_L("LevantDifferentiator", self.L, n, "rad/s^(order+1)")
+        return LevantSensorModel(_encoder_step("LevantDifferentiator", self.counts_per_rev), effective_gains(self.order, L))
+
+    __eq__ = params_eq
+    __hash__ = params_hash

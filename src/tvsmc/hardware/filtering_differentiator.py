@@ -29,20 +29,29 @@ e_k = w_1(t_k),
 Every term has the homogeneity weight of its left-hand side (w_m weight N + 2 - m, z_j weight
 n + 1 - j, tau weight 1), so the scheme is homogeneous and, like the standard one, accurate to
 O(L tau^(n-i+1)) without noise (exact only asymptotically) and to O(eps^((n-i+1)/(n+1))) with it.
+
+**As a sensor** (:func:`filtering_measure`): as :mod:`tvsmc.hardware.differentiator`'s, fed by
+the quantised encoder angle; reports z_1(t_k), then steps; starts at w = 0, z = (q(0), 0, ...).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from .._jit import jit
+from .._params import params_eq, params_hash
+from .._registry import param, register
+from .._validation import as_float_array, require, require_int
 from ..control._fracpow import spow
-from .differentiator import MAX_ORDER, effective_gains
+from .base import Sensor
+from .differentiator import MAX_ORDER, _encoder_step, _per_joint_L, effective_gains
 from .encoder import encoder_angle
 
-__all__ = ["filtering_gains", "fd_step", "fd_run", "FilteringSensorModel", "filtering_make_data", "filtering_measure"]
+__all__ = ["filtering_gains", "fd_step", "fd_run", "FilteringSensorModel", "filtering_make_data", "filtering_measure",
+           "FilteringDifferentiator"]
 
 
 def filtering_gains(order: int, filtering_order: int, L) -> np.ndarray:
@@ -135,3 +144,59 @@ def filtering_measure(model, data, k, t, Ts, q, qd, u, qm, qdm):
         x = data[i, 1:]
         qdm[i] = x[nf + 1]
         fd_step(x, nf, y, Ts, model.g[i])
+
+
+@register("sensor", "filtering_differentiator", model=FilteringSensorModel, make_data=filtering_make_data,
+          measure=filtering_measure)
+@dataclass(frozen=True, slots=True, eq=False)
+class FilteringDifferentiator(Sensor):
+    """Encoders, and joint rates from Levant and Livne's filtering differentiator (module notes).
+
+    Parameters
+    ----------
+    counts_per_rev : int or None
+        Encoder counts per revolution after quadrature (default 8192); None: exact angles.
+    order : int
+        Differentiation order n >= 1 (default 2).
+    filtering_order : int
+        Filtering order nf >= 1 (default 1), with order + filtering_order <= 5.
+    L : float or ndarray, shape (n_joints,)
+        Bound on |q^(order+1)| per joint [rad/s^(order+1)], > 0 (default 2000).
+
+    Examples
+    --------
+    >>> FilteringDifferentiator(order=3, filtering_order=3)
+    Traceback (most recent call last):
+    ...
+    ValueError: FilteringDifferentiator: filtering_order = 3 is invalid: must be an integer in [1, 2] (order + filtering_order <= 5, order = 3)
+    """
+
+    counts_per_rev: int | None = param(8192, kind="int", lo=1, allow_false=True,
+                                       doc="encoder counts per revolution after quadrature (false: exact angles)")
+    order: int = param(2, kind="int", lo=1, hi=MAX_ORDER - 1, doc="differentiation order n")
+    filtering_order: int = param(1, kind="int", lo=1, hi=MAX_ORDER - 1,
+                                 doc="filtering order nf (Levant and Livne 2020), order + filtering_order <= 5")
+    L: np.ndarray = param(2000.0, kind="joint", unit="rad/s^(order+1)", lo=0, lo_open=True,
+                          doc="bound L on |q^(order+1)| per joint")
+
+    def __post_init__(self) -> None:
+        o = "FilteringDifferentiator"
+        _encoder_step(o, self.counts_per_rev)
+        require_int(o, "order", self.order, 1, MAX_ORDER - 1)
+        hi = MAX_ORDER - self.order
+        if not (not isinstance(self.filtering_order, bool) and isinstance(self.filtering_order, (int, np.integer))
+                and 1 <= self.filtering_order <= hi):
+            raise ValueError(f"{o}: filtering_order = {self.filtering_order!r} is invalid: must be an integer in "
+                             f"[1, {hi}] (order + filtering_order <= {MAX_ORDER}, order = {self.order})")
+        arr = as_float_array(o, "L", self.L)
+        require(arr > 0, o, "L", arr, "be > 0 [rad/s^(order+1)]")
+        object.__setattr__(self, "L", float(arr) if arr.ndim == 0 else arr)   # a scalar: every joint
+
+    def compiled(self, n: int) -> FilteringSensorModel:
+        o = "FilteringDifferentiator"
+        L = _per_joint_L(o, self.L, n, "rad/s^(order+1)")
+        return FilteringSensorModel(_encoder_step(o, self.counts_per_rev), self.filtering_order,
+                                    filtering_gains(self.order, self.filtering_order, L))
+
+    __eq__ = params_eq
+    __hash__ = params_hash

@@ -38,15 +38,22 @@ period that just ended (the sensor role's ``u``). The estimate starts at (q(0), 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from .._jit import jit
-from ..plants.base import plant_accel, plant_make_data
+from .._params import params_eq, params_hash
+from .._registry import param, register
+from .._validation import as_float_array, require
+from ..plants.base import Manipulator, plant_accel, plant_make_data
+from .base import Sensor
+from .differentiator import _encoder_step
 from .encoder import encoder_angle
 
-__all__ = ["N_COEF", "hgo_coefficients", "hgo_step", "ObserverSensorModel", "observer_make_data", "observer_measure"]
+__all__ = ["N_COEF", "hgo_coefficients", "hgo_step", "ObserverSensorModel", "observer_make_data", "observer_measure",
+           "VelocityObserver"]
 
 #: Coefficients per joint: exp(F T) (4, row major), G0 Gy (2), G0 Gphi (2), G1 Gy (2).
 N_COEF = 10
@@ -174,3 +181,64 @@ def observer_measure(model, data, k, t, Ts, q, qd, u, qm, qdm):
     for i in range(n):
         st[3, i] = qm[i]
         qdm[i] = st[2, i]
+
+
+@register("sensor", "observer", model=ObserverSensorModel, make_data=observer_make_data, measure=observer_measure)
+@dataclass(frozen=True, slots=True, eq=False)
+class VelocityObserver(Sensor):
+    """Encoders, and joint rates from a high-gain observer on the arm's model (module notes).
+
+    Parameters
+    ----------
+    model : Manipulator
+        The arm's model the observer integrates (in a scenario: the controller's model, at
+        ``controller.model_payload``); it must have a compiled model.
+    counts_per_rev : int or None
+        Encoder counts per revolution after quadrature (default 8192); None: exact angles.
+    eps : float or ndarray, shape (n,)
+        Observer time constant per joint [s], > 0 (default 0.005: the error poles at -1/eps).
+
+    Examples
+    --------
+    >>> from tvsmc import TwoLinkArm
+    >>> VelocityObserver(TwoLinkArm(), eps=0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: VelocityObserver: eps = 0.0 is invalid: must be > 0 [s]
+    """
+
+    model: Manipulator
+    counts_per_rev: int | None = param(8192, kind="int", lo=1, allow_false=True,
+                                       doc="encoder counts per revolution after quadrature (false: exact angles)")
+    eps: np.ndarray = param(0.005, kind="joint", unit="s", lo=0, lo_open=True,
+                            doc="observer time constant: error poles at -1/eps (Khalil and Praly 2014)")
+
+    def __post_init__(self) -> None:
+        o = "VelocityObserver"
+        if not isinstance(self.model, Manipulator):
+            raise ValueError(f"{o}: model = {self.model!r} is invalid: must be a tvsmc.plants.Manipulator (the arm's "
+                             "model the observer integrates)")
+        try:
+            self.model.compiled()
+        except NotImplementedError:
+            raise ValueError(f"{o}: model = {type(self.model).__name__} is invalid: it has no compiled model") from None
+        _encoder_step(o, self.counts_per_rev)
+        arr = as_float_array(o, "eps", self.eps)
+        require(arr > 0, o, "eps", arr, "be > 0 [s]")
+        object.__setattr__(self, "eps", float(arr) if arr.ndim == 0 else arr)   # a scalar: every joint
+
+    @property
+    def n(self) -> int | None:
+        return self.model.n
+
+    def compiled(self, n: int) -> ObserverSensorModel:
+        o = "VelocityObserver"
+        if n != self.model.n:
+            raise ValueError(f"{o}: the model has {self.model.n} joints, the arm {n}")
+        eps = np.full(n, self.eps) if isinstance(self.eps, float) else self.eps
+        if eps.shape != (n,):
+            raise ValueError(f"{o}: eps has shape {eps.shape}, expected a scalar or ({n},) for {n} joints")
+        return ObserverSensorModel(_encoder_step(o, self.counts_per_rev), eps, self.model.compiled())
+
+    __eq__ = params_eq
+    __hash__ = params_hash
