@@ -3,6 +3,7 @@
 from .base import Controller
 from .computed_torque import ComputedTorque
 from .fast_terminal import FastTerminalSMC
+from .gao import GaoReachingLaw
 from .gsmc import FORCING_KINDS, GSMCModel, SlidingModeController, gsmc_update
 from .nonsingular_terminal import NonsingularTerminalSMC
 from .pd_gravity import PDGravity
@@ -12,4 +13,4 @@ from .terminal import TerminalSMC
 
 __all__ = ["Controller", "SlidingModeController", "GSMCModel", "gsmc_update", "FORCING_KINDS", "ConventionalSMC",
            "TerminalSMC", "NonsingularTerminalSMC", "FastTerminalSMC", "SuperTwistingSMC", "ComputedTorque",
-           "PDGravity"]
+           "PDGravity", "GaoReachingLaw"]
