@@ -15,6 +15,14 @@ Written from the documented models, not from the compiled code, and importing no
   timing tachometer with clock, reversal restart, since-edge bound and timeout, differenced
   velocity, torque limits, bipolar DAC, Coulomb + viscous friction), handled one encoder edge
   at a time;
+* velocity estimators (issue 15), from their documented equations: Levant's differentiator in
+  the Livne-Levant discrete form (gains from Levant's recursive sequence 1.1, 1.5, 2, 3, 5, 8,
+  expanded here), the filtering differentiator (Euler w chain, Taylor z chain), the high-gain
+  observer discretised by scipy's matrix exponential of the augmented (first-order-hold, held
+  phi) system, an independent route to the closed forms of tvsmc.hardware.observer, with the
+  controller model's acceleration for the torque applied over the period that just ended;
+* the implicit switch of GSMC (Acary and Brogliato 2010): proj(((M_hat - h K) sigma)_i /
+  (h gamma_i)), h the period since the previous step (sgn((M_hat sigma)_i) at the first);
 * a computation delay of ``delay_periods`` whole periods (the command computed at t_k is applied
   from t_{k+d}; 0 N m before the first one arrives);
 * an external torque sampled at the control instants and held over each period;
@@ -172,6 +180,83 @@ class _Tachometer:
         return self.direction * self.delta / interval
 
 
+# ------------------------------------------------------------------------------- estimators
+_LAM = (1.1, 1.5, 2.0, 3.0, 5.0, 8.0)
+
+
+def _nonrecursive_gains(N):
+    """kap_j, j = 0..N, of the non-recursive differentiator of order N (Levant 2005 expansion)."""
+    lt = [0.0] * (N + 1)
+    lt[N] = _LAM[N]
+    for i in range(N - 1, -1, -1):
+        lt[i] = _LAM[i] * lt[i + 1] ** (i / (i + 1))
+    return [lt[N - j] for j in range(N + 1)]
+
+
+def _sig(x, a):
+    return 0.0 if x == 0.0 else math.copysign(abs(x) ** a, x)
+
+
+class _Differentiator:
+    """One joint's discrete (filtering) differentiator: state (w_1..w_nf, z_0..z_n)."""
+
+    def __init__(self, n, nf, L, y0):
+        self.n, self.nf, self.N = n, nf, n + nf
+        kap = _nonrecursive_gains(self.N)
+        self.g = [kap[m] * L ** ((m + 1) / (self.N + 1)) for m in range(self.N + 1)]
+        self.x = [0.0] * (self.N + 1)
+        self.x[nf] = y0
+
+    def rate(self):
+        return self.x[self.nf + 1]
+
+    def step(self, f, tau):
+        x, n, nf, N, g = self.x, self.n, self.nf, self.N, self.g
+        e = x[0] - f if nf == 0 else x[0]
+        new = list(x)
+        for m in range(nf):
+            nxt = x[m + 1] - (f if m == nf - 1 else 0.0)
+            new[m] = x[m] + tau * (nxt - g[m] * _sig(e, (N - m) / (N + 1)))
+        for j in range(n + 1):
+            taylor = sum(x[nf + l] * tau ** (l - j) / math.factorial(l - j) for l in range(j, n + 1))
+            new[nf + j] = taylor - tau * g[nf + j] * _sig(e, (n - j) / (N + 1))
+        self.x = new
+
+
+class _Observer:
+    """The high-gain observer of all joints: exact discretisation by scipy.linalg.expm."""
+
+    def __init__(self, eps, y0, model_arm):
+        self.eps, self.model_arm = np.asarray(eps, dtype=float), model_arm
+        self.xh = np.array(y0, dtype=float)
+        self.vh = np.zeros(len(y0))
+        self.y_prev = np.array(y0, dtype=float)
+        self.maps = None
+
+    def _map(self, eps, T):
+        from scipy.linalg import expm
+
+        a = 1.0 / eps
+        # state (q_hat, qd_hat, y, r, phi): y' = r (the ramp between samples), r' = phi' = 0
+        A = np.zeros((5, 5))
+        A[0, :] = [-2 * a, 1.0, 2 * a, 0.0, 0.0]
+        A[1, :] = [-a * a, 0.0, a * a, 0.0, 1.0]
+        A[2, 3] = 1.0
+        return expm(A * T)[:2]
+
+    def step(self, y, u, T):
+        if self.maps is None:
+            self.maps = [self._map(e, T) for e in self.eps]
+        (m11, m12, m22), (b1, b2) = self.model_arm.terms(self.xh, self.vh, self.vh)
+        r1, r2 = u[0] - b1, u[1] - b2
+        det = m11 * m22 - m12 * m12
+        phi = ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
+        for i in range(len(y)):
+            z = np.array([self.xh[i], self.vh[i], self.y_prev[i], (y[i] - self.y_prev[i]) / T, phi[i]])
+            self.xh[i], self.vh[i] = self.maps[i] @ z
+        self.y_prev = np.array(y, dtype=float)
+
+
 # ------------------------------------------------------------------------------- result
 @dataclass
 class ReferenceResult:
@@ -222,13 +307,16 @@ def reference_run(plant, controller, reference, hardware, config, external_torqu
     c, K, D, phi, P = (np.asarray(a, dtype=float) for a in (ctl.c, ctl.K, ctl.D, ctl.phi, ctl.P))
     tf, tn = np.asarray(ctl.tf, dtype=float), np.asarray(ctl.tn, dtype=float)
     kind, sign_switch = ctl.forcing, ctl.switching == "sign"
+    implicit = getattr(ctl, "discretisation", "explicit") == "implicit"
 
     # hardware: the settings of the standard components (encoder + rate source, limits + DAC,
     # delay, friction), read as plain numbers
     sens, act, dist = hw.sensor, hw.actuator, hw.disturbance
     exact_angle = sens.counts_per_rev is None
     delta = 0.0 if exact_angle else 2.0 * math.pi / sens.counts_per_rev
-    clock = 0.0 if sens.tach_clock_hz == 0 else 1.0 / sens.tach_clock_hz
+    estimator = type(sens).__name__    # EncoderSensor, LevantDifferentiator, FilteringDifferentiator, VelocityObserver
+    velocity = getattr(sens, "velocity", "estimator")
+    clock = 0.0 if getattr(sens, "tach_clock_hz", 0) == 0 else 1.0 / sens.tach_clock_hz
     limits = act.torque_limit is not None
     lim = np.broadcast_to(np.asarray(act.torque_limit, dtype=float), (n,)) if limits else None
     dac = limits and act.dac_bits is not None
@@ -243,7 +331,14 @@ def reference_run(plant, controller, reference, hardware, config, external_torqu
     q = q0.copy()
     qd = np.asarray(cfg.qd0, dtype=float).copy()
     stats = _stats()
-    tachs = [_Tachometer(q0[i], delta, clock, sens.tach_timeout, stats) for i in range(n)]
+    tachs = [_Tachometer(q0[i], delta, clock, getattr(sens, "tach_timeout", 0.0), stats) for i in range(n)]
+    if estimator in ("LevantDifferentiator", "FilteringDifferentiator"):
+        Ls = np.broadcast_to(np.asarray(sens.L, dtype=float), (n,))
+        nf = getattr(sens, "filtering_order", 0)
+        diffs = [_Differentiator(sens.order, nf, Ls[i], q0[i]) for i in range(n)]
+    elif estimator == "VelocityObserver":
+        obs = _Observer(np.broadcast_to(np.asarray(sens.eps, dtype=float), (n,)), q0, _Arm(sens.model))
+    u_applied = np.zeros(n)                      # the torque applied over the period that just ended
     qm_prev = q0.copy()
     delay = hw.delay.periods                      # periods between sampling and applying a command
     sent = []                                    # every command computed so far
@@ -266,9 +361,17 @@ def reference_run(plant, controller, reference, hardware, config, external_torqu
             qm = q.copy()
         else:
             qm = q0 + np.array([tachs[i].count(q[i]) for i in range(n)]) * delta
-        if sens.velocity == "ideal":
+        if estimator in ("LevantDifferentiator", "FilteringDifferentiator"):
+            qdm = np.array([d.rate() for d in diffs])         # z_1(t_k), then the step with y_k
+            for i in range(n):
+                diffs[i].step(qm[i], Ts)
+        elif estimator == "VelocityObserver":
+            if k > 0:
+                obs.step(qm, u_applied, Ts)
+            qdm = obs.vh.copy()
+        elif velocity == "ideal":
             qdm = qd.copy()
-        elif sens.velocity == "difference":
+        elif velocity == "difference":
             qdm = np.zeros(n) if k == 0 else (qm - qm_prev) / Ts
         else:
             qdm = np.array([tachs[i].reading(t) for i in range(n)])
@@ -289,7 +392,14 @@ def reference_run(plant, controller, reference, hardware, config, external_torqu
         v = qd_d - c * e + f - c * int_s
         vd = qdd_d - c * ed + fd - c * s
         gamma = D + np.abs(model.regressor(qm, qdm, v, vd)) @ P
-        sw = np.array([_switch(sigma[i], phi[i], sign_switch) for i in range(n)])
+        if implicit:
+            hh = t - t_prev                           # the period since the previous step (0 at k = 0)
+            (m11, m12, m22), _ = model_arm.terms(qm, qdm, v)
+            w = np.array([[m11, m12], [m12, m22]]) @ sigma - hh * K * sigma
+            sw = np.array([min(1.0, max(-1.0, w[i] / (hh * gamma[i]))) if hh * gamma[i] > 0 else float(np.sign(w[i]))
+                           for i in range(n)])
+        else:
+            sw = np.array([_switch(sigma[i], phi[i], sign_switch) for i in range(n)])
         u_cmd = model_arm.inverse_dynamics(qm, qdm, v, vd) - K * sigma - gamma * sw   # (6)
         t_prev, s_prev = t, s
         if not np.all(np.isfinite(u_cmd)):
@@ -313,6 +423,7 @@ def reference_run(plant, controller, reference, hardware, config, external_torqu
                 rows[name].append(val)
         # 4. plant: RK4, torque and external torque held over the period
         u_total = u + ext_all[k]
+        u_applied = u.copy()
         stop = False
         for j in range(substeps):
             x = np.concatenate([q, qd])
@@ -325,7 +436,7 @@ def reference_run(plant, controller, reference, hardware, config, external_torqu
             if np.any(np.abs(x_new) > cfg.state_bound):
                 status, failed, stop = "state bound exceeded", k, True
                 break
-            if sens.velocity == "tachometer":
+            if velocity == "tachometer":
                 ta = t + j * h
                 for i in range(n):
                     tachs[i].crossings(q[i], q_new[i], ta, ta + h)

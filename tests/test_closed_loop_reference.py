@@ -269,3 +269,38 @@ def test_state_bound_on_rate():
                        reference=StepReference([1.0, 1.0]))
     assert ref.status == "state bound exceeded" and 10 < ref.failed_step < 450
     assert np.abs(ref.q).max() < 1.5
+
+
+# ---------------------------------------------------------------- issue 15: estimators, implicit switch
+def _paper_with(sensor):
+    return Hardware.paper(sensor=sensor)
+
+
+@pytest.mark.parametrize("order", [2, 3])
+def test_levant_differentiator_sensor(order):
+    from tvsmc.hardware import LevantDifferentiator
+
+    res, ref = compare(tvsmc(), _paper_with(LevantDifferentiator(order=order, L=[5e4, 8e4])), config(T=0.03))
+    assert np.abs(res.qd_meas).max() > 0.5
+
+
+def test_filtering_differentiator_sensor():
+    from tvsmc.hardware import FilteringDifferentiator
+
+    compare(tvsmc(), _paper_with(FilteringDifferentiator(order=2, filtering_order=2, L=5e4)), config(T=0.03))
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_observer_sensor(delay):
+    from tvsmc.hardware import VelocityObserver
+    from tvsmc.hardware.delay import PeriodDelay
+
+    hw = Hardware.paper(sensor=VelocityObserver(MODEL, eps=[0.004, 0.006]), delay=PeriodDelay(delay))
+    res, _ = compare(tvsmc(), hw, config(T=0.03))
+    assert np.abs(res.qd_meas).max() > 0.5
+
+
+@pytest.mark.parametrize("forcing", ["time_varying", "exponential", "none"])
+def test_implicit_switch(forcing):
+    res, _ = compare(tvsmc(forcing=forcing, discretisation="implicit", D=[0.1, 0.02], P={"m_p": 0.1}),
+                     bare(counts_per_rev=8192, velocity="tachometer"), config(T=0.03))
