@@ -163,14 +163,58 @@ def _print_text(outcomes, out, elapsed: float, created: bool = False) -> None:
 def _cmd_reproduce(args) -> int:
     from . import scenarios
 
-    comparisons = [n for n in args.names if n in scenarios.COMPARISONS]  # issue 7: tvsmc reproduce compare
-    names = [n for n in args.names if n not in scenarios.COMPARISONS]
+    # issue 15: the chattering study has its own runner; 'all' includes it
+    runners = [n for n in args.names if n in scenarios.RUNNERS]
+    if not args.names or args.names == ["all"]:
+        runners = list(scenarios.RUNNERS)
+    names = [n for n in args.names if n not in scenarios.RUNNERS]
+    if runners:
+        if names == [] and args.names and args.names != ["all"]:
+            return max(_run_study(n, args) for n in dict.fromkeys(runners))
+        code = _cmd_reproduce_rest(names, args)
+        return max([code, *(_run_study(n, args) for n in dict.fromkeys(runners))])
+    return _cmd_reproduce_rest(names, args)
+
+
+def _run_study(name: str, args) -> int:
+    """A built-in study with its own runner (tvsmc.chattering): metrics.csv, claims.txt, figure."""
+    from pathlib import Path
+
+    from . import scenarios
+    from .chattering import claims_text, load_chattering, run_chattering, write_chattering
+
+    scn, claims = load_chattering(scenarios.text(name), f"{name}.toml")
+    out = _out_dir(args)
+    t0 = time.perf_counter()
+    outcome = run_chattering(scn, claims)
+    if out is not None:
+        if not args.no_figures:
+            from .cli import use_file_backend
+
+            use_file_backend()
+        write_chattering(outcome, Path(out) / name, figures=not args.no_figures)
+    if args.json:
+        print(json.dumps({"name": name, "claims": [{"claim": t, "passed": ok, "evidence": ev}
+                                                   for t, ok, ev in outcome.claims]}))
+    else:
+        print(f"{name}: {scn.title}")
+        sys.stdout.write(claims_text(outcome))
+        where = "no files written" if out is None else f"files: {Path(out) / name}"
+        print(f"{where} ({time.perf_counter() - t0:.1f} s)")
+    return 0 if outcome.passed == len(outcome.claims) else 1
+
+
+def _cmd_reproduce_rest(names, args) -> int:
+    from . import scenarios
+
+    comparisons = [n for n in names if n in scenarios.COMPARISONS]  # issue 7: tvsmc reproduce compare
+    names = [n for n in names if n not in scenarios.COMPARISONS]
     if comparisons:
         from ._cli_compare import reproduce_builtin
 
         codes = [reproduce_builtin(n, args) for n in dict.fromkeys(comparisons)]
         return max([*codes, _run([scenarios.load(n) for n in _names(names)], args) if names else 0])
-    return _run([scenarios.load(n) for n in _names(args.names)], args)
+    return _run([scenarios.load(n) for n in _names(names)], args)
 
 
 def _cmd_simulate(args) -> int:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from importlib import resources
 
-__all__ = ["names", "studies", "title", "text", "load", "missing", "ORDER", "COMPARISONS"]
+__all__ = ["names", "studies", "title", "text", "load", "missing", "ORDER", "COMPARISONS", "RUNNERS"]
 
 #: Order of the paper's experiments (spec section 7); other built-ins follow alphabetically.
 ORDER = ("fig1", "step", "payload", "tf", "tn", "circle")
@@ -29,6 +29,10 @@ ORDER = ("fig1", "step", "payload", "tf", "tn", "circle")
 #: Built-in comparisons of control laws (``tvsmc reproduce compare``, :mod:`tvsmc.compare`): not
 #: scenarios of the paper, so not in :func:`names` (they tune gains before running).
 COMPARISONS = ("compare", "compare_ur5")
+
+#: Built-in studies with a runner of their own (``tvsmc reproduce NAME``, in ``reproduce all``):
+#: name -> module with ``load_chattering``-style ``load``/``run``/``write`` (issue 15: chattering).
+RUNNERS = ("chattering",)
 
 
 def _all() -> dict[str, dict]:
@@ -44,7 +48,7 @@ def _is_study(doc: dict) -> bool:
 
 def names() -> list[str]:
     """Names of the built-in scenarios (not the comparisons, not the studies), in the paper's order."""
-    found = {n for n, d in _all().items() if not _is_study(d)} - set(COMPARISONS)
+    found = {n for n, d in _all().items() if not _is_study(d)} - set(COMPARISONS) - set(RUNNERS)
     return [n for n in ORDER if n in found] + sorted(found - set(ORDER))
 
 
@@ -95,7 +99,7 @@ def text(name: str) -> str:
         If there is no built-in of that name (the message lists them).
     """
     known = names() + studies()
-    if name not in known and name not in COMPARISONS:
+    if name not in known and name not in COMPARISONS and name not in RUNNERS:
         raise ValueError(f"scenario {name!r} is not a built-in; available: {', '.join(known)}")
     return resources.files(__name__).joinpath(f"{name}.toml").read_text(encoding="utf-8")
 
