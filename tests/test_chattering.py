@@ -8,7 +8,6 @@ test runs a two-case version of it.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
