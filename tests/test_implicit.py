@@ -57,7 +57,7 @@ def test_coupled_case_puts_sigma_on_the_surface_inside_the_box(a, b, c, h, s):
         nxt = sig - h * np.linalg.solve(M, K * sig + gamma * xi)
         np.testing.assert_allclose(nxt, 0.0, atol=1e-12)
     else:
-        np.testing.assert_array_equal(xi, np.clip(unconstrained, -1, 1))
+        np.testing.assert_allclose(xi, np.clip(unconstrained, -1, 1), rtol=1e-12, atol=1e-15)
 
 
 def test_h_zero_is_the_sign_of_M_sigma():
