@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 
 from .compare import reproduce_builtin
+from .chattering import run_study
 from .promise import reproduce_builtin as reproduce_promise
 from .simulate import add_output_options, run_scenarios
 
@@ -48,7 +49,7 @@ def names(requested: list[str]) -> list[str]:
                              f"run it with tvsmc {kind} {n} --out DIR")
         if n not in known:
             raise ValueError(f"reproduce: scenario {n!r} is not a built-in; available: "
-                             f"{', '.join(known + list(scenarios.COMPARISONS) + list(scenarios.PROMISES))} (or 'all')")
+                             f"{', '.join(known + list(scenarios.RUNNERS) + list(scenarios.COMPARISONS) + list(scenarios.PROMISES))} (or 'all')")
         why = scenarios.missing(n)
         if why is not None:
             raise ValueError(f"reproduce: scenario {n!r} {why}")
@@ -60,13 +61,19 @@ def cmd_reproduce(args) -> int:
     from .simulate import out_dir
 
     out_dir(args)  # --out checked before anything runs
-    special = set(scenarios.COMPARISONS) | set(scenarios.PROMISES)
+    special = set(scenarios.COMPARISONS) | set(scenarios.PROMISES) | set(scenarios.RUNNERS)
     comparisons = list(dict.fromkeys(n for n in args.names if n in scenarios.COMPARISONS))  # tvsmc reproduce compare
     promises = list(dict.fromkeys(n for n in args.names if n in scenarios.PROMISES))  # ... compare_promise
+    studies = list(dict.fromkeys(n for n in args.names if n in scenarios.RUNNERS))  # ... chattering
     rest = [n for n in args.names if n not in special]
-    todo = names(rest) if rest or not (comparisons or promises) else []  # every name checked before anything runs
+    every = not args.names or args.names == ["all"]
+    if every:
+        studies = list(scenarios.RUNNERS)   # 'all' includes the studies with their own runner
+    named = comparisons or promises or studies
+    todo = names(rest) if rest or every or not named else []  # every name checked before anything runs
     codes = [reproduce_builtin(n, args) for n in comparisons]
     codes += [reproduce_promise(n, args) for n in promises]
-    if todo or not (comparisons or promises):
+    if todo or every or not named:
         codes.append(run_scenarios([scenarios.load(n) for n in todo], args))
+    codes += [run_study(n, args) for n in studies]
     return max(codes)

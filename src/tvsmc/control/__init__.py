@@ -3,6 +3,7 @@
 from .base import Controller
 from .computed_torque import ComputedTorque
 from .fast_terminal import FastTerminalSMC
+from .gao import GaoReachingLaw
 from .gsmc import FORCING_KINDS, GSMCModel, SlidingModeController, gsmc_update
 from .nonsingular_terminal import NonsingularTerminalSMC
 from .pd_gravity import PDGravity
@@ -20,4 +21,4 @@ from .slotine_li import SlotineLiAdaptive
 __all__ = ["Controller", "SlidingModeController", "GSMCModel", "gsmc_update", "FORCING_KINDS", "ConventionalSMC",
            "TerminalSMC", "NonsingularTerminalSMC", "FastTerminalSMC", "SuperTwistingSMC", "ComputedTorque",
            "PDGravity", "FixedTimeSMC", "PredefinedTimeSMC", "PrescribedTimeControl",
-           "AdaptiveSuperTwistingSMC", "IntegralSMC", "SlotineLiAdaptive"]
+           "AdaptiveSuperTwistingSMC", "IntegralSMC", "SlotineLiAdaptive", "GaoReachingLaw"]

@@ -22,7 +22,7 @@ from __future__ import annotations
 from importlib import resources
 
 __all__ = ["names", "studies", "every_name", "kind", "command", "title", "text", "load", "missing", "ORDER",
-           "COMPARISONS", "PROMISES"]
+           "COMPARISONS", "PROMISES", "RUNNERS"]
 
 #: Order of the paper's experiments (spec section 7); other built-ins follow alphabetically.
 ORDER = ("fig1", "step", "payload", "tf", "tn", "circle")
@@ -32,6 +32,10 @@ ORDER = ("fig1", "step", "payload", "tf", "tn", "circle")
 COMPARISONS = ("compare", "compare_ur5")
 #: Built-in equal-promised-time comparisons (``tvsmc reproduce compare_promise``, :mod:`tvsmc.promise`).
 PROMISES = ("compare_promise",)
+
+#: Built-in studies with a runner of their own (``tvsmc reproduce NAME``, in ``reproduce all``):
+#: name -> module with ``load_chattering``-style ``load``/``run``/``write`` (issue 15: chattering).
+RUNNERS = ("chattering",)
 
 
 def _all() -> dict[str, dict]:
@@ -47,7 +51,7 @@ def _is_study(doc: dict) -> bool:
 
 def names() -> list[str]:
     """Names of the built-in scenarios (not the comparisons, not the studies), in the paper's order."""
-    found = {n for n, d in _all().items() if not _is_study(d)} - set(COMPARISONS) - set(PROMISES)
+    found = {n for n, d in _all().items() if not _is_study(d)} - set(COMPARISONS) - set(PROMISES) - set(RUNNERS)
     return [n for n in ORDER if n in found] + sorted(found - set(ORDER))
 
 
@@ -58,7 +62,7 @@ def studies() -> list[str]:
 
 def every_name() -> list[str]:
     """Every built-in: the scenarios (:func:`names`), the comparisons, then the studies."""
-    return names() + list(COMPARISONS) + list(PROMISES) + studies()
+    return names() + list(RUNNERS) + list(COMPARISONS) + list(PROMISES) + studies()
 
 
 def kind(name: str) -> str | None:
@@ -67,6 +71,8 @@ def kind(name: str) -> str | None:
         return "comparison"
     if name in PROMISES:
         return "promise"
+    if name in RUNNERS:
+        return "runner"
     doc = _all().get(name)
     if doc is None:
         return None
@@ -75,7 +81,8 @@ def kind(name: str) -> str | None:
 
 def command(name: str) -> str | None:
     """The ``tvsmc`` command that runs the built-in ``name`` (``reproduce``, ``compare``, ``sweep``, ``tune``)."""
-    return {"scenario": "reproduce", "comparison": "compare", "promise": "reproduce", "sweep": "sweep",
+    return {"scenario": "reproduce", "comparison": "compare", "promise": "reproduce", "runner": "reproduce",
+            "sweep": "sweep",
             "tune": "tune"}.get(kind(name))
 
 
