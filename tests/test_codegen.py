@@ -254,8 +254,8 @@ def test_unsupported_controller_is_named():
         def to_dict(self):
             return {}
 
-    with pytest.raises(ValueError, match=r"^controller = Other is not supported by codegen; supported: "
-                                         r"SlidingModeController"):
+    with pytest.raises(ValueError, match=r"^controller = Other \(compiled model NoneType\) has no C emitter: codegen "
+                                         r"writes C for SlidingModeController, ConventionalSMC, "):
         generate(Other())
 
 
@@ -266,7 +266,7 @@ def test_unsupported_plant_model_is_named():
             return (self.parameters, self.consts)
 
     ctl = SlidingModeController(OtherArm(), "time_varying")
-    with pytest.raises(ValueError, match=r"^controller.model = OtherArm \(compiled model tuple\) is not supported"):
+    with pytest.raises(ValueError, match=r"^controller.model = OtherArm \(compiled model tuple\) has no C emitter"):
         generate(ctl)
 
 

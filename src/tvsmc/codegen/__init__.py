@@ -18,9 +18,10 @@ from pathlib import Path
 
 from .build import ArmSize, CompileError, CompilerNotFound, arm_object_size, build_shared, compile_c, host_compiler
 from .ccontroller import CController, CModel
-from .generate import FILES, SUPPORTED, CCode, generate, write_code
+from .emitters import supported
+from .generate import FILES, CCode, generate, write_code
 
-__all__ = ["generate", "write_code", "CCode", "FILES", "SUPPORTED", "build_shared", "build_controller",
+__all__ = ["generate", "write_code", "CCode", "FILES", "supported", "build_shared", "build_controller",
            "CController", "CModel", "compile_c", "host_compiler", "arm_object_size", "ArmSize", "CompileError",
            "CompilerNotFound"]
 

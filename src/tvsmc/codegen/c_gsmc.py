@@ -18,15 +18,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .c_two_link import PlantC
 from .ctext import CPrecision
+from .plant_c import PlantC
 
 __all__ = ["LawC", "gsmc_c", "tv_design_constants"]
 
 
 @dataclass(frozen=True, slots=True)
 class LawC:
-    """The C of a control law: its constants and the bodies of init and step."""
+    """The C of a control law: its constants and the bodies of init and step.
+
+    ``state_size`` and ``diag_names`` are those of the Python controller; ``state_layout``
+    documents the state vector; ``helpers`` holds the law's static functions.
+    """
 
     state_size: int
     diag_names: tuple
@@ -36,6 +40,8 @@ class LawC:
     init_body: str
     step_body: str
     description: str
+    #: plant functions the law calls (:data:`tvsmc.codegen.plant_c.PLANT_FUNCTIONS`)
+    needs: tuple = ("regressor",)
 
 
 def tv_design_constants(c: float, tn: float, tf: float) -> dict:

@@ -168,7 +168,7 @@ class CController(Controller):
             raise ValueError(f"CController: library = {str(path)!r} is invalid: not a tvsmc controller library "
                              f"({exc})") from None
         n, size, n_diag = lib.tvsmc_bridge_n(), lib.tvsmc_bridge_state_size(), lib.tvsmc_bridge_n_diag()
-        names = tuple(lib.tvsmc_bridge_diag_names().decode().split(","))
+        names = tuple(x for x in lib.tvsmc_bridge_diag_names().decode().split(",") if x)
         if len(names) != n_diag:
             raise ValueError(f"CController: library = {str(path)!r} is invalid: {n_diag} diagnostics but names {names}")
         model = CModel(ctypes.cast(init, ctypes.c_void_p).value, ctypes.cast(step, ctypes.c_void_p).value, n, size,

@@ -19,13 +19,17 @@ STRICT = ("-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror")
 #: Host flags: IEEE semantics kept (no contraction into fused multiply-adds), like the compiled Python.
 HOST_FLAGS = STRICT + ("-O2", "-ffp-contract=off")
 #: Cortex-M4F: single-precision FPU, hard-float ABI; -Wdouble-promotion catches stray double maths.
-ARM_FLAGS = STRICT + ("-O2", "-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard",
+ARM_FLAGS = STRICT + ("-O2", "-ffp-contract=off", "-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard",
                       "-Wdouble-promotion")
 
 
 def example_main_c(head: str, n: int, state_size: int, diag_names: tuple, P: CPrecision) -> str:
     """``example_main.c``: a demonstration of the calls, and a replay driver."""
     zero = P.lit(0.0)
+    # the demo prints sigma (GSMC) or the first diagnostic, if the law has one
+    row = diag_names.index("sigma") if "sigma" in diag_names else 0
+    demo_diag = ("" if not diag_names else
+                 f'            printf("  {diag_names[row]}%d = %+.3e", i + 1, (double)diag[{row}][i]);\n')
     return f"""\
 {head}
 /* example_main.c: how to call the generated controller, and a replay driver.
@@ -45,7 +49,7 @@ def example_main_c(head: str, n: int, state_size: int, diag_names: tuple, P: CPr
 static int replay(const char *path)
 {{
     FILE *fh = fopen(path, "r");
-    tvsmc_real in[5][TVSMC_N], state[TVSMC_STATE_SIZE], u[TVSMC_N], diag[TVSMC_N_DIAG][TVSMC_N];
+    tvsmc_real in[5][TVSMC_N], state[TVSMC_STATE_DIM] = {{0}}, u[TVSMC_N], diag[TVSMC_DIAG_DIM][TVSMC_N];
     long line = 0;
     int i, j;
     if (fh == NULL) {{
@@ -101,7 +105,7 @@ static int demo(void)
 {{
     const tvsmc_real Ts = {P.lit(0.08192e-3)};  /* the paper's control period [s] */
     tvsmc_real q[TVSMC_N], qd[TVSMC_N], q_d[TVSMC_N], qd_d[TVSMC_N], qdd_d[TVSMC_N];
-    tvsmc_real state[TVSMC_STATE_SIZE], u[TVSMC_N], diag[TVSMC_N_DIAG][TVSMC_N];
+    tvsmc_real state[TVSMC_STATE_DIM] = {{0}}, u[TVSMC_N], diag[TVSMC_DIAG_DIM][TVSMC_N];
     int i, k;
     for (i = 0; i < TVSMC_N; ++i) {{
         q_d[i] = {P.lit(0.5)};
@@ -121,8 +125,8 @@ static int demo(void)
         }}
         printf("t = %.6f s", (double)t);
         for (i = 0; i < TVSMC_N; ++i) {{
-            printf("  u%d = %+.6f N m  sigma%d = %+.3e", i + 1, (double)u[i], i + 1, (double)diag[1][i]);
-        }}
+            printf("  u%d = %+.6f N m", i + 1, (double)u[i]);
+{demo_diag}        }}
         printf("\\n");
     }}
     return 0;
@@ -222,7 +226,7 @@ static void load(tvsmc_real in[5][TVSMC_N], const double *q, const double *qd, c
 int tvsmc_bridge_init(double t0, const double *q, const double *qd, const double *q_d, const double *qd_d,
                       const double *qdd_d, double *state)
 {
-    tvsmc_real in[5][TVSMC_N], st[TVSMC_STATE_SIZE];
+    tvsmc_real in[5][TVSMC_N], st[TVSMC_STATE_DIM];
     int i, rc;
     load(in, q, qd, q_d, qd_d, qdd_d);
     rc = tvsmc_controller_init((tvsmc_real)t0, in[0], in[1], in[2], in[3], in[4], st);
@@ -237,7 +241,7 @@ int tvsmc_bridge_init(double t0, const double *q, const double *qd, const double
 int tvsmc_bridge_step(double t, const double *q, const double *qd, const double *q_d, const double *qd_d,
                       const double *qdd_d, const double *state, double *new_state, double *u, double *diag)
 {
-    tvsmc_real in[5][TVSMC_N], st[TVSMC_STATE_SIZE], out[TVSMC_N], dg[TVSMC_N_DIAG][TVSMC_N];
+    tvsmc_real in[5][TVSMC_N], st[TVSMC_STATE_DIM] = {0}, out[TVSMC_N], dg[TVSMC_DIAG_DIM][TVSMC_N];
     int i, j, rc;
     load(in, q, qd, q_d, qd_d, qdd_d);
     for (i = 0; i < TVSMC_STATE_SIZE; ++i) {
