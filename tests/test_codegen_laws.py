@@ -1,0 +1,304 @@
+"""Every law of the package in generated C, on the two-link arm and on the UR5 (a URDF tree).
+
+Designs: the nine cases of the built-in ``compare`` (two-link) and ``compare_ur5`` (UR5 from
+example-robot-data, hardware models on) scenarios: GSMC (TVSMC and REA-GSMC), conventional,
+terminal, nonsingular terminal, fast terminal and super-twisting SMC, computed torque, PD +
+gravity.
+
+* In the loop: the double C law runs as the controller of the compiled simulator over the whole
+  run (every period recorded); the numba law (``ctrl_init`` / ``ctrl_update`` of its compiled
+  model, in a compiled loop) is then stepped through the same measured inputs and reference and
+  its torque and diagnostics compared period by period: bit for bit on the two-link arm, to
+  1e-12 relative on the UR5 (the numba tree kernels are compiled with contraction and
+  reassociation, the C with neither).
+* The float build in the loop stays within FLOAT_MAX_DQ of the double C loop.
+* ASan/UBSan replay of the whole run through ``example_main``; strict warnings throughout.
+* The tree functions (RNEA, gravity, regressor) against the numba tree to 1e-12.
+* Cortex-M4F object sizes; the float build on QEMU's mps2-an386 against the host float build.
+"""
+
+import dataclasses
+import os
+import shutil
+import subprocess
+from importlib import resources
+
+import numpy as np
+import pytest
+
+import tvsmc
+from tvsmc._jit import jit
+from tvsmc.codegen import arm_object_size, build_controller, compile_c, generate, write_code
+from tvsmc.control.base import ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update
+from tvsmc.experiment_config import load_scenario
+
+LABELS = ("TVSMC", "REA-GSMC", "SMC", "TSMC", "NTSMC", "NFTSMC", "STA", "CT", "PD+g")
+ARMS = {"two_link": "compare", "ur5": "compare_ur5"}
+CASES = [(arm, label) for arm in ARMS for label in LABELS]
+#: the float C loop against the double C loop, max |q_float - q_double| [rad] (measured: docs/codegen.md)
+FLOAT_MAX_DQ = 2e-3
+#: the tree in C against the numba tree, relative to the largest entry
+TREE_RTOL = 1e-12
+ARM_GCC = shutil.which("arm-none-eabi-gcc") is not None
+_SCN = {}
+
+
+def _experiment(arm: str, label: str):
+    if arm not in _SCN:
+        if arm == "ur5":
+            _robot_data()
+        _SCN[arm] = load_scenario(str(resources.files("tvsmc.scenarios") / f"{ARMS[arm]}.toml"))
+    ex = _SCN[arm].case(label).experiment
+    return dataclasses.replace(ex, config=dataclasses.replace(ex.config, record_every=1))
+
+
+def _robot_data():
+    """The example-robot-data distribution (skips when it or Pinocchio is missing: the urdf extra)."""
+    from importlib import metadata
+
+    pytest.importorskip("pinocchio")
+    try:
+        return metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed (pip install tvsmc[urdf])")
+
+
+@jit
+def _numba_replay(model, t, Q, QD, QR, QRD, QRDD, n_diag):
+    n = Q.shape[1]
+    data = ctrl_make_data(model, n)
+    size = ctrl_state_size(model, n)
+    st = np.empty(size)
+    new = np.empty(size)
+    U = np.empty(Q.shape)
+    D = np.empty((t.size, n_diag, n))
+    ctrl_init(model, data, t[0], Q[0], QD[0], QR[0], QRD[0], QRDD[0], st)
+    for k in range(t.size):
+        ctrl_update(model, data, t[k], Q[k], QD[k], QR[k], QRD[k], QRDD[k], st, new, U[k], D[k])
+        st, new = new, st
+    return U, D
+
+
+def _inputs(ex, res):
+    q_d, qd_d, qdd_d = (np.ascontiguousarray(a) for a in ex.reference.sample(res.t))
+    return res.t, np.ascontiguousarray(res.q_meas), np.ascontiguousarray(res.qd_meas), q_d, qd_d, qdd_d
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """``runs(arm, label, float32)``: (experiment, C controller, closed-loop result with the C law), memoised;
+    each C variant is generated and compiled once per session."""
+    root = tmp_path_factory.mktemp("laws")
+    memo = {}
+
+    def get(arm, label, float32=False):
+        key = arm, label, float32
+        if key not in memo:
+            ex = _experiment(arm, label)
+            cc = build_controller(ex.controller, root / f"{arm}_{LABELS.index(label)}_{int(float32)}", float32=float32)
+            memo[key] = ex, cc, tvsmc.simulate(dataclasses.replace(ex, controller=cc))
+        return memo[key]
+
+    return get
+
+
+# ---------------------------------------------------------------------- in the loop
+@pytest.mark.parametrize("arm,label", CASES)
+def test_double_c_in_the_loop_equals_the_numba_law(runs, arm, label):
+    ex, cc, res = runs(arm, label)
+    assert res.ok and res.t.size > 12_000  # the whole run, every period
+    ctl = ex.controller
+    U, D = _numba_replay(ctl.compiled(), *_inputs(ex, res), len(ctl.diag_names))
+    assert cc.diag_names == ctl.diag_names and cc.state_size == ctl.state_size
+    diag_c = np.stack([res.diagnostics[name] for name in ctl.diag_names], axis=1) if ctl.diag_names else D
+    if arm == "two_link":  # same operations in the same order: the same bits
+        assert np.array_equal(U, res.u_cmd), np.abs(U - res.u_cmd).max()
+        assert np.array_equal(D, diag_c)
+    else:
+        scale = np.abs(U).max(axis=0)
+        assert np.all(np.abs(U - res.u_cmd) <= TREE_RTOL * scale), (np.abs(U - res.u_cmd) / scale).max()
+        np.testing.assert_allclose(diag_c, D, rtol=0, atol=TREE_RTOL * max(1.0, np.abs(D).max()))
+
+
+def test_the_comparison_sees_a_changed_law(runs):
+    """Stepping another design of the same law through the run does not give the recorded torques."""
+    ex, _, res = runs("two_link", "SMC")
+    other = dataclasses.replace(ex.controller, lam=float(ex.controller.lam[0]) * 1.001)
+    U, _ = _numba_replay(other.compiled(), *_inputs(ex, res), 1)
+    assert np.abs(U - res.u_cmd).max() > 1e-9
+
+
+@pytest.mark.parametrize("arm,label", CASES)
+def test_float_c_loop_within_the_stated_bound(runs, arm, label):
+    _, cf, rf = runs(arm, label, True)
+    _, _, rd = runs(arm, label)
+    assert cf.float32 and rf.ok
+    dq = np.abs(rf.q - rd.q).max()
+    assert 0 < dq <= FLOAT_MAX_DQ, dq
+
+
+# ---------------------------------------------------------------------- sanitizers
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
+@pytest.mark.parametrize("arm,label", CASES)
+def test_sanitizers_report_nothing_over_the_whole_run(runs, arm, label, tmp_path):
+    ex, cc, res = runs(arm, label)
+    src = os.path.dirname(cc.library)
+    path = tmp_path / "inputs.txt"
+    np.savetxt(path, np.column_stack(_inputs(ex, res)), fmt="%.17g")
+    exe = compile_c([os.path.join(src, "example_main.c"), os.path.join(src, "tvsmc_controller.c")], tmp_path / "san",
+                    flags=("-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"),
+                    cc="gcc")
+    proc = subprocess.run([str(exe), str(path)], capture_output=True, text=True,
+                          env={**os.environ, "ASAN_OPTIONS": "detect_leaks=1"})
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr[:2000]
+    out = np.loadtxt(proc.stdout.splitlines())
+    n = ex.controller.n
+    assert out.shape[0] == res.t.size
+    np.testing.assert_array_equal(out[:, :n], res.u_cmd)  # the same C on the same inputs
+
+
+# ---------------------------------------------------------------------- the tree in C
+HARNESS = r"""
+#include "tvsmc_controller.c"
+int h_call(const double *q, const double *qd, const double *v, const double *vd, double *out);
+int h_call(const double *q, const double *qd, const double *v, const double *vd, double *out)
+{
+    tvsmc_real a[4][TVSMC_N];
+    int i;
+    for (i = 0; i < TVSMC_N; ++i) {
+        a[0][i] = q[i];
+        a[1][i] = qd[i];
+        a[2][i] = v[i];
+        a[3][i] = vd[i];
+    }
+    CALL;
+    return 0;
+}
+"""
+CALLS = {"regressor": ("GSMC", "plant_regressor(a[0], a[1], a[2], a[3], (tvsmc_real (*)[TVSMC_M])out)"),
+         "inverse_dynamics": ("CT", "plant_inverse_dynamics(a[0], a[1], a[2], a[3], out)"),
+         "gravity": ("PD+g", "plant_gravity(a[0], out); (void)a[1][0]")}
+
+
+def _trees():
+    from tvsmc.plants.urdf import from_urdf
+
+    dist = _robot_data()
+    base = "cmeel.prefix/share/example-robot-data/robots/"
+    ur5 = str(dist.locate_file(base + "ur_description/urdf/ur5_robot.urdf"))
+    panda = str(dist.locate_file(base + "panda_description/urdf/panda.urdf"))
+    return {"ur5": from_urdf(ur5, payload_frame="tool0", payload=1.0, payload_com=(0.01, -0.02, 0.05)),
+            "panda-full": from_urdf(panda)}  # 9 joints, two prismatic fingers
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda-full"])
+@pytest.mark.parametrize("what", sorted(CALLS))
+def test_tree_c_equals_numba_tree(robot, what, tmp_path):
+    import ctypes
+
+    from tvsmc import ComputedTorque, PDGravity, SlidingModeController
+
+    tree = _trees()[robot]
+    n = tree.n
+    ctl = {"regressor": SlidingModeController(tree, "time_varying", D=np.ones(n), K=np.ones(n), P={"payload.m": 0.5}),
+           "inverse_dynamics": ComputedTorque(tree), "gravity": PDGravity(tree, Kp=np.ones(n), Kd=np.ones(n))}[what]
+    write_code(generate(ctl), tmp_path)
+    (tmp_path / "h.c").write_text(HARNESS.replace("CALL", CALLS[what][1]))
+    lib = ctypes.CDLL(str(compile_c([tmp_path / "h.c"], tmp_path / "h.so", flags=("-fPIC", "-shared", f"-I{tmp_path}"))))
+    dp = ctypes.POINTER(ctypes.c_double)
+    rng = np.random.default_rng(17)
+    m = len(tree.parameter_names)
+    for _ in range(40):
+        q, qd, v, vd = (rng.uniform(-2.0, 2.0, n) for _ in range(4))
+        ref = {"regressor": lambda: tree.regressor(q, qd, v, vd),
+               "inverse_dynamics": lambda: tree.inverse_dynamics(q, qd, qd, vd),
+               "gravity": lambda: tree.gravload(q)}[what]()
+        out = np.zeros((n, m) if what == "regressor" else n)
+        args = [q, qd, qd if what == "inverse_dynamics" else v, vd]
+        lib.h_call(*(a.ctypes.data_as(dp) for a in args), out.ctypes.data_as(dp))
+        ref = np.asarray(ref)
+        assert np.abs(out - ref).max() <= TREE_RTOL * np.abs(ref).max(), (np.abs(out - ref).max(), np.abs(ref).max())
+        assert np.abs(ref).max() > 1.0
+
+
+def test_tree_too_large_is_refused_by_name():
+    from tvsmc import ComputedTorque
+    from tvsmc.codegen.c_tree import MAX_TREE_JOINTS
+    from tvsmc.plants.rigid_tree import RigidTree
+
+    def chain(n):
+        body = np.array([1.0, 0.1, 0.0, 0.0, 0.02, 0.0, 0.02, 0.0, 0.0, 0.02])
+        return RigidTree(tuple(f"j{i}" for i in range(n)), tuple(f"link{i}" for i in range(n)), tuple(range(-1, n - 1)),
+                         ("revolute",) * n, np.tile([0.0, 0.0, 1.0], (n, 1)), np.tile(np.eye(3), (n, 1, 1)),
+                         np.tile([0.2, 0.0, 0.0], (n, 1)), np.tile(body, (n, 1)))
+
+    n = MAX_TREE_JOINTS + 1
+    with pytest.raises(ValueError, match=rf"^controller.model = RigidTree with n = {n} joints is too large for "
+                                         rf"codegen: at most {MAX_TREE_JOINTS} joints"):
+        generate(ComputedTorque(chain(n)))
+    small = chain(3)
+    assert "TREE_PARENT[TVSMC_N] = {-1, 0, 1}" in generate(ComputedTorque(small)).files["tvsmc_controller.c"]
+
+
+def test_generated_tree_names_its_links_and_allocates_nothing(runs):
+    ex, cc, _ = runs("ur5", "TVSMC")
+    text = generate(ex.controller).files["tvsmc_controller.c"]
+    for link in ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link"):
+        assert f"/* {link} */" in text
+    assert [ln for ln in text.splitlines() if ln.startswith("#include")] == ["#include <math.h>",
+                                                                              '#include "tvsmc_controller.h"']
+    for banned in ("malloc", "static tvsmc_real ", "static double "):  # no heap, no mutable file-scope state
+        assert banned not in text
+
+
+# ---------------------------------------------------------------------- Cortex-M4F
+@pytest.mark.skipif(not ARM_GCC, reason="arm-none-eabi-gcc is not installed (Debian: gcc-arm-none-eabi, "
+                                        "libnewlib-arm-none-eabi; .ci/run installs them)")
+@pytest.mark.parametrize("arm,label", CASES)
+def test_cortex_m4f_size_and_single_precision(arm, label, tmp_path):
+    ex = _experiment(arm, label)
+    write_code(generate(ex.controller, float32=True), tmp_path)
+    size = arm_object_size(tmp_path, tmp_path / "m4.o")
+    limit = 8192 if arm == "two_link" else 32768
+    assert 0 < size.text <= limit, size
+    assert set(size.undefined) <= {"sinf", "cosf", "expf", "logf", "memcpy", "memset"}, size.undefined
+    assert not any(s.startswith("__aeabi_d") for s in size.undefined)
+
+
+# ---------------------------------------------------------------------- on an emulated Cortex-M4F (QEMU)
+from tvsmc.codegen.m4 import build_m4_replay, qemu_available, run_m4  # noqa: E402
+
+#: host float32 build against the same build on QEMU's Cortex-M4F, relative to each output's largest value over
+#: the replay: both builds are -ffp-contract=off (no fused multiply-add on either), so they differ only where
+#: newlib's sinf / cosf / expf / logf round differently from glibc's (<= 1 ulp each); that difference is then
+#: carried by the law's state (GSMC's integral, super-twisting's z) and amplified by the sat / sign terms near
+#: s = 0. Measured (docs/codegen.md): at most 2e-6.
+M4_RTOL = 1e-4
+M4_ROWS = 120
+
+
+def _m4_rows(ex, res):
+    rows = np.column_stack(_inputs(ex, res))
+    step = max(1, rows.shape[0] // M4_ROWS)
+    return rows[::step][:M4_ROWS].astype(np.float32).astype(float)  # the floats both builds read
+
+
+@pytest.mark.skipif(not qemu_available(), reason="qemu-system-arm or arm-none-eabi-gcc is not installed (Debian: "
+                                                 "qemu-system-arm, gcc-arm-none-eabi; .ci/run installs them)")
+@pytest.mark.parametrize("arm,label", CASES)
+def test_float_build_on_qemu_cortex_m4_equals_host_float_build(runs, arm, label, tmp_path):
+    ex, cf, rf = runs(arm, label, True)
+    src = os.path.dirname(cf.library)
+    rows = _m4_rows(ex, rf)
+    m4 = run_m4(build_m4_replay(src, rows, tmp_path / "m4", ex.controller.n), count=True)
+    path = tmp_path / "inputs.txt"
+    np.savetxt(path, rows, fmt="%.9g")
+    exe = compile_c([os.path.join(src, "example_main.c"), os.path.join(src, "tvsmc_controller.c")], tmp_path / "host")
+    host = np.loadtxt(subprocess.run([str(exe), str(path)], capture_output=True, text=True, check=True).stdout
+                      .splitlines(), ndmin=2)
+    assert m4.out.shape == host.shape == (rows.shape[0], host.shape[1])
+    scale = np.maximum(np.abs(host).max(axis=0), 1e-30)
+    rel = np.abs(m4.out.astype(float) - host) / scale
+    assert rel.max() <= M4_RTOL, rel.max()
+    # every step was counted; a step is hundreds (two-link) to tens of thousands (UR5) of instructions
+    assert m4.instructions.shape == (rows.shape[0],) and m4.instructions.min() > 100
