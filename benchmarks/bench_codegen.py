@@ -10,6 +10,12 @@
     -mfpu=fpv4-sp-d16 -mfloat-abi=hard``): .text of the object and of ``step``. Target <= 8 KB.
 (c) Closed loop, step and circle scenarios, forcing none / REA / TVSMC: the C law (double and
     float) in the loop against the numba loop: max |dq| [rad] and max |dIAE| per joint [rad s].
+(d) Every law x {two-link, UR5} (the cases of the built-in compare / compare_ur5 scenarios):
+    M4F .text of the float object, host step time of the double build (C harness), and the
+    float build on QEMU's Cortex-M4 (mps2-an386): instructions per step (exact, QEMU's
+    execution log) and the estimated cycles at CPI_ESTIMATE cycles per instruction against a
+    1 kHz loop at 168 MHz. Targets: two-link <= 8 KB any law, UR5 GSMC <= 32 KB, UR5 GSMC
+    host step <= 2 us, UR5 estimated cycles <= 50 % of 168,000.
 
     PYTHONPATH=src python benchmarks/bench_codegen.py            # about 30 s
     PYTHONPATH=src python benchmarks/bench_codegen.py --quick    # fewer repeats
@@ -38,6 +44,15 @@ from tvsmc.experiment_config import load_scenario
 
 TARGET_STEP_US = 0.2
 TARGET_TEXT = 8192
+TARGET_TEXT_UR5 = 32768
+TARGET_STEP_UR5_US = 2.0
+#: cycles per instruction assumed for the estimate: the Cortex-M4 issues most integer and FPU
+#: instructions in 1 cycle, loads/stores in 2, taken branches 2-4, VDIV/VSQRT 14; 2.0 is a
+#: conservative average (no flash wait states counted beyond it).
+CPI_ESTIMATE = 2.0
+M4_HZ = 168e6
+LOOP_HZ = 1e3
+LABELS = ("TVSMC", "REA-GSMC", "SMC", "TSMC", "NTSMC", "NFTSMC", "STA", "CT", "PD+g")
 
 HARNESS = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -65,7 +80,7 @@ int main(int argc, char **argv)
     FILE *fh;
     static double rows[ROWS][1 + 5 * TVSMC_N];
     static tvsmc_real in[ROWS][5][TVSMC_N], t_in[ROWS];
-    tvsmc_real state[TVSMC_STATE_SIZE], u[TVSMC_N], diag[TVSMC_N_DIAG][TVSMC_N];
+    tvsmc_real state[TVSMC_STATE_DIM] = {0}, u[TVSMC_N], diag[TVSMC_DIAG_DIM][TVSMC_N];
     long n_rows = 0, N, R, k, r;
     double best = 1e30, times[64], cpu[64], sink = 0.0;
     int i, j;
@@ -216,6 +231,43 @@ def bench_loop(work: Path) -> list:
     return rows
 
 
+def bench_laws(work: Path, N: int, repeats: int, m4_rows: int) -> list:
+    """(arm, label, M4 .text, host ns per step (CPU, median), instructions per step (median, max) or None)."""
+    from tvsmc.codegen.m4 import build_m4_replay, qemu_available, run_m4
+
+    out = []
+    for arm, name in (("two-link", "compare"), ("UR5", "compare_ur5")):
+        try:
+            scn = scenario(name)
+        except (ValueError, ImportError) as exc:  # the urdf extra is missing
+            print(f"    {arm}: skipped ({exc})")
+            continue
+        for label in LABELS:
+            ex = scn.case(label).experiment
+            ex = dataclasses.replace(ex, config=dataclasses.replace(ex.config, record_every=1, T=0.2))
+            d = work / f"laws_{arm}_{LABELS.index(label)}"
+            write_code(generate(ex.controller, float32=True), d / "f32", force=True)
+            size = arm_object_size(d / "f32", d / "m4.o")
+            cf = build_controller(ex.controller, d / "f32", float32=True)
+            res = tvsmc.simulate(dataclasses.replace(ex, controller=cf))
+            q_d, qd_d, qdd_d = ex.reference.sample(res.t)
+            rows = np.column_stack([res.t, res.q_meas, res.qd_meas, q_d, qd_d, qdd_d])
+            write_code(generate(ex.controller), d / "f64", force=True)
+            np.savetxt(d / "rows.txt", rows[:1024], fmt="%.17g")
+            (d / "f64" / "bench_main.c").write_text(HARNESS)
+            exe = compile_c([d / "f64" / "bench_main.c", d / "f64" / "tvsmc_controller.c"], d / "bench_main",
+                            flags=("-Wno-error",))
+            t = subprocess.run([str(exe), str(d / "rows.txt"), str(N), str(repeats)], capture_output=True, text=True,
+                               check=True).stdout.split()
+            ins = None
+            if qemu_available():
+                sel = rows[:: max(1, rows.shape[0] // m4_rows)][:m4_rows].astype(np.float32).astype(float)
+                run = run_m4(build_m4_replay(d / "f32", sel, d / "m4", ex.controller.n), count=True)
+                ins = (float(np.median(run.instructions)), int(run.instructions.max()))
+            out.append((arm, label, size.text, float(t[2]), ins))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -248,6 +300,25 @@ def main() -> None:
         for r in bench_loop(work):
             print(f"    {r[0]:8s} {r[1]:13s} {r[2]:12.2e} {r[3]:9.2e} {r[4]:9.2e}   "
                   f"{r[5]:11.2e} {r[6]:9.2e} {r[7]:9.2e}")
+        print(f"\n(d) every law x arm: M4F float .text, host double step (CPU, median of {repeats} x {N // 10:,}), "
+              f"QEMU Cortex-M4 instructions per step (median / max over the replay), estimated cycles at "
+              f"CPI {CPI_ESTIMATE:g} and their share of a {LOOP_HZ:g} Hz period at {M4_HZ / 1e6:g} MHz")
+        print(f"    {'arm':8s} {'law':9s} {'.text':>6s} {'host ns':>8s} {'instr med':>10s} {'max':>7s} "
+              f"{'cycles':>8s} {'share':>6s}  verdict")
+        for arm, label, text, ns, ins in bench_laws(work, N // 10, repeats, 25 if args.quick else 60):
+            checks = [text <= (TARGET_TEXT if arm == "two-link" else TARGET_TEXT_UR5)]
+            if arm == "UR5" and label == "TVSMC":
+                checks.append(ns <= TARGET_STEP_UR5_US * 1e3)
+            if ins is None:
+                cyc = share = float("nan")
+                ins = (float("nan"), 0)
+            else:
+                cyc = CPI_ESTIMATE * ins[1]
+                share = cyc / (M4_HZ / LOOP_HZ)
+                if arm == "UR5":
+                    checks.append(share <= 0.5)
+            print(f"    {arm:8s} {label:9s} {text:6d} {ns:8.1f} {ins[0]:10.0f} {ins[1]:7d} {cyc:8.0f} "
+                  f"{100 * share:5.1f}%  {'PASS' if all(checks) else 'FAIL'}")
     print(f"\nload average {os.getloadavg()[0]:.2f}")
 
 
