@@ -271,55 +271,67 @@ def bench_laws(work: Path, N: int, repeats: int, m4_rows: int) -> list:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--laws-only", action="store_true", help="part (d) only")
     args = ap.parse_args()
     N, repeats = (200_000, 5) if args.quick else (2_000_000, 11)
     print(f"tvsmc {tvsmc.__version__}, load average {os.getloadavg()[0]:.2f}")
     with tempfile.TemporaryDirectory(prefix="tvsmc_bench_codegen_") as tmp:
         work = Path(tmp)
-        s = bench_step(work, N, repeats)
-        print(f"\n(a) step time, double, two-link TVSMC, {N:,} steps x {repeats}: CPU time of the process per step "
-              "(median), wall clock (median [best])")
-        ok = "PASS" if s["c_cpu"] <= TARGET_STEP_US * 1e3 else "FAIL"
-        print(f"    C harness, tvsmc_controller_step        {s['c_cpu']:7.1f} ns   wall {s['c']:7.1f} "
-              f"[{s['c_best']:.1f}]"
-              f"   target <= {TARGET_STEP_US * 1e3:.0f} ns: {ok}")
-        print(f"    numba ctrl_update in a compiled loop     {s['numba_cpu']:7.1f} ns   wall {s['numba']:7.1f} "
-              f"[{s['numba_best']:.1f}]   numba / C = {s['numba_cpu'] / s['c_cpu']:.1f}")
-        print(f"    C via CController in a compiled loop     {s['c_loop_cpu']:7.1f} ns   wall {s['c_loop']:7.1f} "
-              f"[{s['c_loop_best']:.1f}]   (bridge + function pointer, the simulator's path)")
-        print(f"    simulate(), CPU per period (sensor, law, DAC, RK4): numba law {s['sim_numba']:.0f} ns, C law "
-              f"{s['sim_c']:.0f} ns")
-        print("\n(b) Cortex-M4F, float build, -O2 (bytes):")
-        for forcing, sz in bench_size(work).items():
-            print(f"    {forcing:13s} object .text {sz.text:5d}   step {sz.step:5d}   init "
-                  f"{sz.symbols.get('tvsmc_controller_init', 0):4d}   libm: {', '.join(sz.undefined)}   target "
-                  f"<= {TARGET_TEXT}: {'PASS' if sz.text <= TARGET_TEXT else 'FAIL'}")
-        print("\n(c) closed loop, C law vs numba law (max over joints and time; IAE over the first second):")
-        print(f"    {'scenario':8s} {'forcing':13s} {'double |dq|':>12s} {'|dIAE|':>9s} {'|du|':>9s}   "
-              f"{'float |dq|':>11s} {'|dIAE|':>9s} {'|du|':>9s}")
-        for r in bench_loop(work):
-            print(f"    {r[0]:8s} {r[1]:13s} {r[2]:12.2e} {r[3]:9.2e} {r[4]:9.2e}   "
-                  f"{r[5]:11.2e} {r[6]:9.2e} {r[7]:9.2e}")
-        print(f"\n(d) every law x arm: M4F float .text, host double step (CPU, median of {repeats} x {N // 10:,}), "
-              f"QEMU Cortex-M4 instructions per step (median / max over the replay), estimated cycles at "
-              f"CPI {CPI_ESTIMATE:g} and their share of a {LOOP_HZ:g} Hz period at {M4_HZ / 1e6:g} MHz")
-        print(f"    {'arm':8s} {'law':9s} {'.text':>6s} {'host ns':>8s} {'instr med':>10s} {'max':>7s} "
-              f"{'cycles':>8s} {'share':>6s}  verdict")
-        for arm, label, text, ns, ins in bench_laws(work, N // 10, repeats, 25 if args.quick else 60):
-            checks = [text <= (TARGET_TEXT if arm == "two-link" else TARGET_TEXT_UR5)]
-            if arm == "UR5" and label == "TVSMC":
-                checks.append(ns <= TARGET_STEP_UR5_US * 1e3)
-            if ins is None:
-                cyc = share = float("nan")
-                ins = (float("nan"), 0)
-            else:
-                cyc = CPI_ESTIMATE * ins[1]
-                share = cyc / (M4_HZ / LOOP_HZ)
-                if arm == "UR5":
-                    checks.append(share <= 0.5)
-            print(f"    {arm:8s} {label:9s} {text:6d} {ns:8.1f} {ins[0]:10.0f} {ins[1]:7d} {cyc:8.0f} "
-                  f"{100 * share:5.1f}%  {'PASS' if all(checks) else 'FAIL'}")
+        if not args.laws_only:
+            parts_abc(work, N, repeats)
+        laws_table(work, N, repeats, args.quick)
     print(f"\nload average {os.getloadavg()[0]:.2f}")
+
+
+def parts_abc(work: Path, N: int, repeats: int) -> None:
+    """Parts (a) to (c): the two-link GSMC step time, sizes and closed loop."""
+    s = bench_step(work, N, repeats)
+    print(f"\n(a) step time, double, two-link TVSMC, {N:,} steps x {repeats}: CPU time of the process per step "
+          "(median), wall clock (median [best])")
+    ok = "PASS" if s["c_cpu"] <= TARGET_STEP_US * 1e3 else "FAIL"
+    print(f"    C harness, tvsmc_controller_step        {s['c_cpu']:7.1f} ns   wall {s['c']:7.1f} "
+          f"[{s['c_best']:.1f}]"
+          f"   target <= {TARGET_STEP_US * 1e3:.0f} ns: {ok}")
+    print(f"    numba ctrl_update in a compiled loop     {s['numba_cpu']:7.1f} ns   wall {s['numba']:7.1f} "
+          f"[{s['numba_best']:.1f}]   numba / C = {s['numba_cpu'] / s['c_cpu']:.1f}")
+    print(f"    C via CController in a compiled loop     {s['c_loop_cpu']:7.1f} ns   wall {s['c_loop']:7.1f} "
+          f"[{s['c_loop_best']:.1f}]   (bridge + function pointer, the simulator's path)")
+    print(f"    simulate(), CPU per period (sensor, law, DAC, RK4): numba law {s['sim_numba']:.0f} ns, C law "
+          f"{s['sim_c']:.0f} ns")
+    print("\n(b) Cortex-M4F, float build, -O2 (bytes):")
+    for forcing, sz in bench_size(work).items():
+        print(f"    {forcing:13s} object .text {sz.text:5d}   step {sz.step:5d}   init "
+              f"{sz.symbols.get('tvsmc_controller_init', 0):4d}   libm: {', '.join(sz.undefined)}   target "
+              f"<= {TARGET_TEXT}: {'PASS' if sz.text <= TARGET_TEXT else 'FAIL'}")
+    print("\n(c) closed loop, C law vs numba law (max over joints and time; IAE over the first second):")
+    print(f"    {'scenario':8s} {'forcing':13s} {'double |dq|':>12s} {'|dIAE|':>9s} {'|du|':>9s}   "
+          f"{'float |dq|':>11s} {'|dIAE|':>9s} {'|du|':>9s}")
+    for r in bench_loop(work):
+        print(f"    {r[0]:8s} {r[1]:13s} {r[2]:12.2e} {r[3]:9.2e} {r[4]:9.2e}   "
+              f"{r[5]:11.2e} {r[6]:9.2e} {r[7]:9.2e}")
+
+
+def laws_table(work: Path, N: int, repeats: int, quick: bool) -> None:
+    """Part (d)."""
+    print(f"\n(d) every law x arm: M4F float .text, host double step (CPU, median of {repeats} x {N // 10:,}), "
+          f"QEMU Cortex-M4 instructions per step (median / max over the replay), estimated cycles at "
+          f"CPI {CPI_ESTIMATE:g} and their share of a {LOOP_HZ:g} Hz period at {M4_HZ / 1e6:g} MHz")
+    print(f"    {'arm':8s} {'law':9s} {'.text':>6s} {'host ns':>8s} {'instr med':>10s} {'max':>7s} "
+          f"{'cycles':>8s} {'share':>6s}  verdict")
+    for arm, label, text, ns, ins in bench_laws(work, N // 10, repeats, 25 if quick else 60):
+        checks = [text <= (TARGET_TEXT if arm == "two-link" else TARGET_TEXT_UR5)]
+        if arm == "UR5" and label == "TVSMC":
+            checks.append(ns <= TARGET_STEP_UR5_US * 1e3)
+        if ins is None:
+            cyc = share = float("nan")
+            ins = (float("nan"), 0)
+        else:
+            cyc = CPI_ESTIMATE * ins[1]
+            share = cyc / (M4_HZ / LOOP_HZ)
+            if arm == "UR5":
+                checks.append(share <= 0.5)
+        print(f"    {arm:8s} {label:9s} {text:6d} {ns:8.1f} {ins[0]:10.0f} {ins[1]:7d} {cyc:8.0f} "
+              f"{100 * share:5.1f}%  {'PASS' if all(checks) else 'FAIL'}")
 
 
 if __name__ == "__main__":

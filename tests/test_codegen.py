@@ -255,7 +255,7 @@ def test_unsupported_controller_is_named():
             return {}
 
     with pytest.raises(ValueError, match=r"^controller = Other \(compiled model NoneType\) has no C emitter: codegen "
-                                         r"writes C for SlidingModeController, ConventionalSMC, "):
+                                         r"writes C for the controllers 'gsmc', 'smc', "):
         generate(Other())
 
 

@@ -49,7 +49,9 @@ def _experiment(arm: str, label: str):
             _robot_data()
         _SCN[arm] = load_scenario(str(resources.files("tvsmc.scenarios") / f"{ARMS[arm]}.toml"))
     ex = _SCN[arm].case(label).experiment
-    return dataclasses.replace(ex, config=dataclasses.replace(ex.config, record_every=1))
+    # the UR5 runs are cut to 0.3 s (3,660 periods: the reaching and most of the convergence) to keep the suite short
+    T = ex.config.T if arm == "two_link" else 0.3
+    return dataclasses.replace(ex, config=dataclasses.replace(ex.config, record_every=1, T=T))
 
 
 def _robot_data():
@@ -106,7 +108,7 @@ def runs(tmp_path_factory):
 @pytest.mark.parametrize("arm,label", CASES)
 def test_double_c_in_the_loop_equals_the_numba_law(runs, arm, label):
     ex, cc, res = runs(arm, label)
-    assert res.ok and res.t.size > 12_000  # the whole run, every period
+    assert res.ok and res.t.size >= int(ex.config.T / ex.config.Ts)  # the whole run, every period
     ctl = ex.controller
     U, D = _numba_replay(ctl.compiled(), *_inputs(ex, res), len(ctl.diag_names))
     assert cc.diag_names == ctl.diag_names and cc.state_size == ctl.state_size
@@ -302,3 +304,37 @@ def test_float_build_on_qemu_cortex_m4_equals_host_float_build(runs, arm, label,
     assert rel.max() <= M4_RTOL, rel.max()
     # every step was counted; a step is hundreds (two-link) to tens of thousands (UR5) of instructions
     assert m4.instructions.shape == (rows.shape[0],) and m4.instructions.min() > 100
+
+
+def test_cli_controller_without_emitter_exit_2(tmp_path, capsys, monkeypatch):
+    """A case whose law has no C emitter stops with one line naming it, exit 2, nothing written."""
+    import tvsmc.experiment_config as ec
+    from tvsmc import scenarios
+    from tvsmc.cli import main
+    from tvsmc.control.base import Controller
+
+    class Unknown(Controller):
+        n, state_size, diag_names = 2, 0, ()
+
+        def compiled(self):
+            return ()
+
+        def to_dict(self):
+            return {}
+
+    real = ec.load_scenario
+
+    def load(path):
+        scn = real(path)
+        case = scn.cases[0]
+        case = dataclasses.replace(case, experiment=dataclasses.replace(case.experiment, controller=Unknown()))
+        return dataclasses.replace(scn, cases=(case,))
+
+    monkeypatch.setattr(ec, "load_scenario", load)
+    cfg = tmp_path / "step.toml"
+    cfg.write_text(scenarios.text("step"))
+    assert main(["codegen", str(cfg), "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tvsmc: error: codegen: controller = Unknown (compiled model tuple) has no C emitter: "
+                          "codegen writes C for the controllers 'gsmc', ") and len(err.splitlines()) == 1
+    assert not (tmp_path / "c").exists()

@@ -1,8 +1,12 @@
 """The emitter registry: which function writes the C of which component.
 
-One emitter per component, keyed by the class of the component's *compiled model* (the
-NamedTuple its compiled code reads: ``controller.compiled()``, ``controller.model.compiled()``),
-so a subclass or a wrapper that compiles to another model is refused rather than guessed at.
+One emitter per component. A control law's emitter is keyed by the law's name in the component
+registry (:mod:`tvsmc._registry`, ``@register("controller", name, model=...)``) and checked
+against the class of its *compiled model* (the NamedTuple its compiled code reads,
+``controller.compiled()``): a law registered under another name, or one whose compiled model
+is not the one the emitter mirrors, is refused rather than guessed at. Plant models are not
+registry components: their emitters are keyed by the compiled model's class
+(``controller.model.compiled()``).
 
 * law emitters: ``emit(controller, compiled_model, plant_c, precision) -> LawC``;
 * plant emitters: ``emit(compiled_plant_model, manipulator, precision) -> PlantC``.
@@ -21,21 +25,22 @@ __all__ = ["Emitter", "register_law", "register_plant", "law_emitter_for", "plan
 
 
 class Emitter(NamedTuple):
-    """A registered emitter: the component's name (as the user knows it) and the function."""
+    """A registered emitter: the component's name (as the user knows it), its compiled model and the function."""
 
     name: str
     emit: Callable
+    model: type = object
 
 
-#: compiled-model class of a control law -> Emitter
+#: registered name of a control law (``[controller] type = ...``) -> Emitter
 LAW_EMITTERS: dict = {}
 #: compiled-model class of a plant model -> Emitter
 PLANT_EMITTERS: dict = {}
 
 
 def register_law(model_cls, name: str, emit: Callable) -> None:
-    """Register ``emit`` as the C emitter of the law whose compiled model is ``model_cls``."""
-    LAW_EMITTERS[model_cls] = Emitter(name, emit)
+    """Register ``emit`` as the C emitter of the law registered as ``name`` with compiled model ``model_cls``."""
+    LAW_EMITTERS[name] = Emitter(name, emit, model_cls)
 
 
 def register_plant(model_cls, name: str, emit: Callable) -> None:
@@ -53,14 +58,19 @@ def supported() -> dict:
 def law_emitter_for(controller):
     """``(Emitter, compiled model)`` of ``controller``; ValueError naming it when it has none."""
     _load()
+    from .._registry import role_of
+
     try:
         model = controller.compiled()
     except NotImplementedError:
         model = None
-    emitter = LAW_EMITTERS.get(type(model))
-    if emitter is None:
-        raise ValueError(f"controller = {type(controller).__name__} (compiled model {type(model).__name__}) has no C "
-                         f"emitter: codegen writes C for {', '.join(supported()['controllers'])}")
+    reg = role_of(type(controller))
+    name = reg[1] if reg is not None and reg[0] == "controller" else None
+    emitter = LAW_EMITTERS.get(name)
+    if emitter is None or type(model) is not emitter.model:
+        shown = f"{name!r} ({type(controller).__name__})" if name else type(controller).__name__
+        raise ValueError(f"controller = {shown} (compiled model {type(model).__name__}) has no C emitter: codegen "
+                         f"writes C for the controllers {', '.join(map(repr, supported()['controllers']))}")
     return emitter, model
 
 
@@ -101,14 +111,14 @@ def _load() -> None:
     from .c_tree import rigid_tree_c
     from .c_two_link import two_link_c
 
-    register_law(GSMCModel, "SlidingModeController", lambda ctl, model, plant, P: gsmc_c(ctl, plant, P))
-    register_law(SMCModel, "ConventionalSMC", c_laws.smc_c)
-    register_law(TSMCModel, "TerminalSMC", c_laws.tsmc_c)
-    register_law(NTSMCModel, "NonsingularTerminalSMC", c_laws.ntsmc_c)
-    register_law(FTSMCModel, "FastTerminalSMC", c_laws.ftsmc_c)
-    register_law(STModel, "SuperTwistingSMC", c_laws.st_c)
-    register_law(CTModel, "ComputedTorque", c_laws.ct_c)
-    register_law(PDGModel, "PDGravity", c_laws.pdg_c)
+    register_law(GSMCModel, "gsmc", lambda ctl, model, plant, P: gsmc_c(ctl, plant, P))
+    register_law(SMCModel, "smc", c_laws.smc_c)
+    register_law(TSMCModel, "terminal", c_laws.tsmc_c)
+    register_law(NTSMCModel, "nonsingular_terminal", c_laws.ntsmc_c)
+    register_law(FTSMCModel, "fast_terminal", c_laws.ftsmc_c)
+    register_law(STModel, "super_twisting", c_laws.st_c)
+    register_law(CTModel, "computed_torque", c_laws.ct_c)
+    register_law(PDGModel, "pd_gravity", c_laws.pdg_c)
     register_plant(TwoLinkModel, "TwoLinkArm",
                    lambda model, arm, P: two_link_c(model, tuple(arm.parameter_names), P))
     register_plant(RigidTreeModel, "RigidTree", rigid_tree_c)
