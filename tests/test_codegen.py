@@ -28,7 +28,8 @@ from tvsmc.control.base import Controller, ctrl_update
 ARM = TwoLinkArm(payload=0.2)
 DESIGNS = {
     # the paper's TVSMC (spec section 6), boundary layer
-    "tvsmc": SlidingModeController(ARM, "time_varying", tf=0.8, tn=0.4),
+    "tvsmc": SlidingModeController(ARM, "time_varying", tf=0.8, tn=0.4, K=[0.10, 0.02], D=[0.10, 0.02],
+                                   P={"m_p": 0.1}),
     # REA-GSMC with the pure sign function
     "rea_sign": SlidingModeController(ARM, "exponential", c=[8.0, 15.0], K=[0.3, 0.05], switching="sign"),
     # conventional SMC, one joint with phi = 0 (sign), one with a boundary layer

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .c_robust import robust_c
 from .ctext import CPrecision
 from .plant_c import PlantC
 
@@ -42,6 +43,8 @@ class LawC:
     description: str
     #: plant functions the law calls (:data:`tvsmc.codegen.plant_c.PLANT_FUNCTIONS`)
     needs: tuple = ("regressor",)
+    #: columns of H the law's bounds weigh (``regressor_terms`` of a tree)
+    cols: tuple = ()
 
 
 def tv_design_constants(c: float, tn: float, tf: float) -> dict:
@@ -77,10 +80,9 @@ def gsmc_c(ctl, plant: PlantC, P: CPrecision) -> LawC:
         f"static const int USE_SIGN[{n}] = {{{', '.join(map(str, use_sign))}}};"
         f"  /* 1: sgn(sigma_i) in (6) (switching = \"sign\", or phi_i = 0); 0: sat(sigma_i / phi_i); "
         f"here switching = \"{ctl.switching}\" */",
-        P.table("P_HAT", plant.p_hat, "p_hat, the model's parameters " + ", ".join(plant.parameter_names)
-                + " in H p_hat of (6), (4)", "p_hat"),
-        P.table("P_BOUND", ctl.P, "P_j, bounds |p_hat_j - p_j| <= P_j in gamma_i = D_i + sum_j |H_ij| P_j of (6)", "P"),
     ]
+    rob = robust_c(plant, ctl.P, "D_BOUND[i]", "v", "vd", P)
+    const += rob.tables
     helpers = []
     if ctl.forcing == "time_varying":
         d = [tv_design_constants(float(c), float(tn), float(tf))
@@ -181,9 +183,10 @@ static void forcing(int i, tvsmc_real tau, tvsmc_real e0, tvsmc_real de0, tvsmc_
     return ok ? TVSMC_OK : TVSMC_ERR_NONFINITE;
 """
     step_body = f"""\
-    tvsmc_real v[TVSMC_N], vd[TVSMC_N], H[TVSMC_N][TVSMC_M];
+    tvsmc_real v[TVSMC_N], vd[TVSMC_N];
+    {rob.decl}
     tvsmc_real tau, dt;
-    int i, j;
+    int i;
     if (!inputs_finite(t, q, qd, q_d, qd_d, qdd_d) || !state_finite(state)) {{
         return TVSMC_ERR_NONFINITE;
     }}
@@ -214,16 +217,10 @@ static void forcing(int i, tvsmc_real tau, tvsmc_real e0, tvsmc_real de0, tvsmc_
     }}
     new_state[0] = state[0];
     new_state[1] = t;
-    plant_regressor(q, qd, v, vd, H);
+    {rob.call}
     for (i = 0; i < TVSMC_N; ++i) {{
         const tvsmc_real sigma = diag[1][i];
-        tvsmc_real est = {zero};
-        tvsmc_real gamma = D_BOUND[i];
-        tvsmc_real sw;
-        for (j = 0; j < TVSMC_M; ++j) {{
-            est += H[i][j] * P_HAT[j];               /* H p_hat = M_hat v' + C_hat v + g_hat (4) */
-            gamma += {fabs}(H[i][j]) * P_BOUND[j];   /* gamma_i = D_i + sum_j |H_ij| P_j */
-        }}
+{rob.terms}        tvsmc_real sw;
         if (USE_SIGN[i]) {{
             sw = sigma > {zero} ? {one} : (sigma < {zero} ? -{one} : {zero});
         }} else {{
@@ -241,5 +238,5 @@ static void forcing(int i, tvsmc_real tau, tvsmc_real e0, tvsmc_real de0, tvsmc_
 """
     return LawC(2 + 5 * n, ("s", "sigma", "f"), "[t0, t_prev, s_prev (n), int_s (n), e0 (n), de0 (n), alpha (n)]",
                 "\n".join(const), "\n".join(helpers), init_body, step_body,
-                f"GSMC sliding law (2), (3), (6), {forcing_text}")
+                f"GSMC sliding law (2), (3), (6), {forcing_text}", rob.needs, rob.cols)
 

@@ -28,6 +28,7 @@ import math
 
 from ..control._fracpow import POW_MAX
 from .c_gsmc import LawC
+from .c_robust import robust_c
 from .ctext import CPrecision
 from .plant_c import PlantC
 
@@ -129,48 +130,35 @@ def _check_inputs(stateful: bool) -> str:
 """
 
 
-def _robust_torque(P: CPrecision, switch_expr: str, k_init: str = "D_BOUND[i]", k_lin: str = "") -> str:
-    """H p_hat and gamma = D + |H| P (``robust_model_torque``), then u = est [- K s] - gamma sw."""
-    return f"""\
-    for (i = 0; i < TVSMC_N; ++i) {{
-        tvsmc_real est = {P.lit(0.0)};
-        tvsmc_real gamma = {k_init};
-        for (j = 0; j < TVSMC_M; ++j) {{
-            est += H[i][j] * P_HAT[j];                  /* H p_hat = M_hat a + C_hat q' + g_hat (4) */
-            gamma += {P.fn('fabs')}(H[i][j]) * P_BOUND[j];   /* gamma_i = D_i + sum_j |H_ij| P_j, as (6) */
-        }}
-        u[i] = est{k_lin} - gamma * {switch_expr};
-    }}
-"""
-
-
-def _regressor_tables(plant: PlantC, model, n: int, P: CPrecision) -> list[str]:
-    return [P.table("P_HAT", plant.p_hat, "p_hat, the model's parameters " + ", ".join(plant.parameter_names), "p_hat"),
-            P.table("P_BOUND", model.P, "P_j, bounds |p_hat_j - p_j| <= P_j in gamma_i = D_i + sum_j |H_ij| P_j",
-                    "P"),
-            P.table("D_BOUND", model.D, "D_i, disturbance bounds [N m]", "D"),
+def _sliding_tables(model, n: int, P: CPrecision) -> list[str]:
+    return [P.table("D_BOUND", model.D, "D_i, disturbance bounds [N m]", "D"),
             P.table("PHI", model.phi, "phi_i, boundary layers of sat(s / phi_i)", "phi"),
             _use_sign(model, n)]
 
 
 def _stateless_law(ctl, model, plant: PlantC, P: CPrecision, *, description, consts, helpers, surface,
-                   k_init="D_BOUND[i]", k_lin="", decl="tvsmc_real a[TVSMC_N], H[TVSMC_N][TVSMC_M];",
-                   reg_args="qd, a") -> LawC:
+                   k_init="D_BOUND[i]", k_lin="", decl="tvsmc_real a[TVSMC_N];", reg_args=("qd", "a")) -> LawC:
     """A stateless sliding law: per joint ``surface`` (sets diag[0][i] = s and the regressor's v, v'),
-    the regressor H(q, q', ``reg_args``), then the robust torque."""
+    H(q, q', ``reg_args``) p_hat and gamma (:func:`~tvsmc.codegen.c_robust.robust_c`), then
+    u = est [- K s] - gamma sw."""
     n = plant.n
+    rob = robust_c(plant, model.P, k_init, *reg_args, P)
     step = f"""\
     {decl}
-    int i, j;
+    {rob.decl}
+    int i;
     (void)state;
     (void)new_state;
 {_check_inputs(False)}    for (i = 0; i < TVSMC_N; ++i) {{
 {surface}    }}
-    plant_regressor(q, qd, {reg_args}, H);
-{_robust_torque(P, 'switch_fn(diag[0][i], PHI[i], USE_SIGN[i])', k_init, k_lin)}    return TVSMC_OK;
+    {rob.call}
+    for (i = 0; i < TVSMC_N; ++i) {{
+{rob.terms}        u[i] = est{k_lin} - gamma * switch_fn(diag[0][i], PHI[i], USE_SIGN[i]);
+    }}
+    return TVSMC_OK;
 """
-    return LawC(0, ("s",), "no state", "\n".join(consts + _regressor_tables(plant, model, n, P)),
-                helpers, _stateless_init(), step, description, ("regressor",))
+    return LawC(0, ("s",), "no state", "\n".join(consts + rob.tables + _sliding_tables(model, n, P)),
+                helpers, _stateless_init(), step, description, rob.needs, rob.cols)
 
 
 def smc_c(ctl, model, plant: PlantC, P: CPrecision) -> LawC:
@@ -190,7 +178,7 @@ def smc_c(ctl, model, plant: PlantC, P: CPrecision) -> LawC:
     return _stateless_law(ctl, model, plant, P, consts=consts, helpers=_switch_c(P), surface=surface,
                           description="conventional SMC, s = e' + lam e (Slotine and Li 1991, sec. 9.4)",
                           k_init="D_BOUND[i] + ETA[i]", k_lin=" - K_GAIN[i] * diag[0][i]",
-                          decl="tvsmc_real v[TVSMC_N], vd[TVSMC_N], H[TVSMC_N][TVSMC_M];", reg_args="v, vd")
+                          decl="tvsmc_real v[TVSMC_N], vd[TVSMC_N];", reg_args=("v", "vd"))
 
 
 def tsmc_c(ctl, model, plant: PlantC, P: CPrecision) -> LawC:

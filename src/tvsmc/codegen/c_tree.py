@@ -254,13 +254,11 @@ static void force_to_parent(const tvsmc_real R[9], const tvsmc_real p[3], const 
 
 /* Modified RNEA (Niemeyer and Slotine 1991; Echeandia and Wensing 2021): f_i = I Ar + B(V) Vr,
    B(V) W = (V x* I W + I (V x W) + W x* I V) / 2, tau_i = S_i . sum of the subtree's f. */
-static void tree_rnea(const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSMC_N], const tvsmc_real v[TVSMC_N],
-                      const tvsmc_real vd[TVSMC_N], int use_vel, int use_acc, tvsmc_real out[TVSMC_N])
+static void tree_rnea_placed(tvsmc_real R[TVSMC_N][9], tvsmc_real p[TVSMC_N][3], tvsmc_real V[TVSMC_N][6],
+                             tvsmc_real VR[TVSMC_N][6], tvsmc_real AR[TVSMC_N][6], tvsmc_real out[TVSMC_N])
 {{
-    tvsmc_real R[TVSMC_N][9], p[TVSMC_N][3], V[TVSMC_N][6], VR[TVSMC_N][6], AR[TVSMC_N][6], F[TVSMC_N][6];
+    tvsmc_real F[TVSMC_N][6];
     int i, k;
-    tree_placements(q, R, p);
-    tree_forward(R, p, qd, v, vd, use_vel, use_acc, V, VR, AR);
     for (i = 0; i < TVSMC_N; ++i) {{
         tvsmc_real x[6], a[6], fa[6], ir[6], iv[6], b1[6], b2[6];
         cross_motion(V[i], VR[i], x);
@@ -293,6 +291,17 @@ static void tree_rnea(const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSMC_N],
         }}
     }}
 }}
+"""
+    parts["_rnea"] = """\
+/* The RNEA from q: placements, forward pass, tree_rnea_placed. */
+static void tree_rnea(const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSMC_N], const tvsmc_real v[TVSMC_N],
+                      const tvsmc_real vd[TVSMC_N], int use_vel, int use_acc, tvsmc_real out[TVSMC_N])
+{
+    tvsmc_real R[TVSMC_N][9], p[TVSMC_N][3], V[TVSMC_N][6], VR[TVSMC_N][6], AR[TVSMC_N][6];
+    tree_placements(q, R, p);
+    tree_forward(R, p, qd, v, vd, use_vel, use_acc, V, VR, AR);
+    tree_rnea_placed(R, p, V, VR, AR, out);
+}
 """
     sig4 = ("const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSMC_N], const tvsmc_real v[TVSMC_N],\n"
             "                                   const tvsmc_real vd[TVSMC_N]")
@@ -384,8 +393,90 @@ static void plant_regressor({sig4}, tvsmc_real H[TVSMC_N][TVSMC_M])
     }}
 }}
 """
-    requires = {"_spatial": ("_placements",), "_inertia": ("_spatial",), "inverse_dynamics": ("_inertia",),
-                "gravity": ("_inertia",), "_payload": ("_spatial",), "regressor": ("_payload",)}
+    names = tuple(tree.parameter_names)
+
+    def regressor_terms(cols) -> str:
+        """``plant_regressor_terms``: H p_hat by the RNEA and the columns ``cols`` of H only."""
+        cols = [int(c) for c in cols]
+        nb = max(1, len(cols))
+        by_body: dict = {}
+        for b, c in enumerate(cols):
+            body = c // 10 if c < 10 * n else pb
+            by_body.setdefault(body, []).append((b, c))
+        lines = []
+        for body in sorted(by_body):
+            lines.append(f"    body_regressor({body}, R, p, V, VR, AR, S, Y);  /* {bodies[body]} */")
+            for b, c in by_body[body]:
+                if c < 10 * n:
+                    lines.append(f"    for (j = {body}; j >= 0; j = TREE_PARENT[j]) {{  /* column {c}: {names[c]} */\n"
+                                 f"        HB[j][{b}] = Y[j][{c % 10}];\n    }}")
+                else:
+                    k0 = c - 10 * n
+                    lo = 0 if k0 == 0 else (1 if k0 < 4 else 4)
+                    lines.append(f"    for (j = {body}; j >= 0; j = TREE_PARENT[j]) {{  /* column {c}: {names[c]} */\n"
+                                 f"        tvsmc_real acc = {zero};\n"
+                                 f"        for (k = {lo}; k < 10; ++k) {{\n"
+                                 f"            acc += Y[j][k] * PAYLOAD_T[k][{k0}];\n        }}\n"
+                                 f"        HB[j][{b}] = acc;\n    }}")
+        uses_k = any(c >= 10 * n for c in cols)
+        body_calls = "\n".join(lines)
+        return f"""\
+/* Regressor of body i, Y[j][k] = H[j][10 i + k] for j = i and its ancestors (as plant_regressor). */
+static void body_regressor(int i, tvsmc_real R[TVSMC_N][9], tvsmc_real p[TVSMC_N][3], tvsmc_real V[TVSMC_N][6],
+                           tvsmc_real VR[TVSMC_N][6], tvsmc_real AR[TVSMC_N][6], tvsmc_real S[TVSMC_N][TVSMC_N][6],
+                           tvsmc_real Y[TVSMC_N][10])
+{{
+    tvsmc_real x[6], a[6];
+    int j, k;
+    (void)R;
+    (void)p;
+    cross_motion(V[i], VR[i], x);
+    for (k = 0; k < 6; ++k) {{
+        a[k] = AR[i][k] + {half} * x[k];
+    }}
+    for (j = i; j >= 0; j = TREE_PARENT[j]) {{
+        tvsmc_real y1[10], y2[10], y3[10], t[6];
+        project(S[i][j], a, y1);
+        cross_motion(V[i], S[i][j], t);
+        project(t, VR[i], y2);
+        cross_motion(VR[i], S[i][j], t);
+        project(t, V[i], y3);
+        for (k = 0; k < 10; ++k) {{
+            Y[j][k] = y1[k] - {half} * (y2[k] + y3[k]);
+        }}
+    }}
+}}
+
+/* What the robust laws need of H (4): est = H(q, q', v, v') p_hat = M v' + C v + g by the RNEA (the identity
+   of (4): no regressor needed for it), and HB = the {len(cols)} column(s) of H that the bounds P weigh in
+   gamma_i = D_i + sum_j |H_ij| P_j (the other columns have P_j = 0). Same values as plant_regressor's to rounding. */
+static void plant_regressor_terms({sig4}, tvsmc_real est[TVSMC_N], tvsmc_real HB[TVSMC_N][{nb}])
+{{
+    tvsmc_real R[TVSMC_N][9], p[TVSMC_N][3], V[TVSMC_N][6], VR[TVSMC_N][6], AR[TVSMC_N][6];
+    tvsmc_real S[TVSMC_N][TVSMC_N][6], Y[TVSMC_N][10];
+    int i, j{', k' if uses_k else ''};
+    tree_placements(q, R, p);
+    tree_forward(R, p, qd, v, vd, 1, 1, V, VR, AR);
+    tree_rnea_placed(R, p, V, VR, AR, est);
+    for (j = 0; j < TVSMC_N; ++j) {{
+        for (i = 0; i < {nb}; ++i) {{
+            HB[j][i] = {zero};
+        }}
+    }}
+    for (i = 0; i < TVSMC_N; ++i) {{
+        const int lam = TREE_PARENT[i];
+        joint_axis(i, S[i][i]);
+        for (j = lam; j >= 0; j = TREE_PARENT[j]) {{
+            motion_to_child(R[i], p[i], S[lam][j], S[i][j]);
+        }}
+    }}
+{body_calls}
+}}
+"""
+
+    parts["regressor_terms"] = regressor_terms
+    requires = {"regressor_terms": ("_inertia", "_payload"), "_spatial": ("_placements",), "_inertia": ("_spatial",), "_rnea": ("_inertia",),
+                "inverse_dynamics": ("_rnea",), "gravity": ("_rnea",), "_payload": ("_spatial",), "regressor": ("_payload",)}
     src = f" from {tree.source}" if tree.source else ""
     return PlantC(n, int(model.p.size), tuple(float(x) for x in model.p), tuple(tree.parameter_names), constants,
                   parts, f"rigid-body tree{src}, {n} joints ({', '.join(joints)}), gravity {tuple(g.tolist())} m/s^2",

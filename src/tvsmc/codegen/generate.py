@@ -161,7 +161,7 @@ static int state_finite(const tvsmc_real state[TVSMC_STATE_DIM])
 
 /* ---- the controller's plant model ---- */
 {plant.constants}
-{plant.code(lc.needs)}
+{plant.code(lc.needs, lc.cols)}
 {lc.helpers}
 static int inputs_finite(tvsmc_real t, const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSMC_N],
                          const tvsmc_real q_d[TVSMC_N], const tvsmc_real qd_d[TVSMC_N],

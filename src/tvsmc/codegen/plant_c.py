@@ -20,8 +20,9 @@ from dataclasses import dataclass, field
 
 __all__ = ["PlantC", "PLANT_FUNCTIONS"]
 
-#: The plant functions a law may call.
-PLANT_FUNCTIONS = ("regressor", "inverse_dynamics", "gravity")
+#: The plant functions a law may call. ``regressor_terms`` (trees): H p_hat by the RNEA and only the columns
+#: of H that the bounds P weigh, ``plant_regressor_terms(q, qd, v, vd, est, HB)``.
+PLANT_FUNCTIONS = ("regressor", "inverse_dynamics", "gravity", "regressor_terms")
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,8 +56,11 @@ class PlantC:
     description: str
     requires: dict = field(default_factory=dict)
 
-    def code(self, needs) -> str:
+    def code(self, needs, cols=()) -> str:
         """The C of the functions ``needs`` and their helpers, helpers first, each once.
+
+        A part may be a function of ``cols`` (``regressor_terms``: the columns of H a law's
+        bounds weigh); it is called with them.
 
         Raises
         ------
@@ -77,4 +81,4 @@ class PlantC:
 
         for name in needs:
             visit(name)
-        return "\n".join(self.parts[name] for name in order)
+        return "\n".join(p(cols) if callable(p) else p for p in (self.parts[name] for name in order))
