@@ -80,8 +80,9 @@ def robust_c(plant: PlantC, bounds, k_init: str, v: str, vd: str, P: CPrecision)
         const tvsmc_real est = est_m[i];  /* H p_hat = M_hat v' + C_hat v + g_hat (4), by the RNEA */
         tvsmc_real gamma = {k_init};
 {loop}"""
-    decl = f"tvsmc_real est_m[TVSMC_N], HB[TVSMC_N][{max(1, len(cols))}];"
+    if not cols:  # no bound on any parameter: gamma = D, and H p_hat is the inverse dynamics alone
+        return RobustC(tables, "tvsmc_real est_m[TVSMC_N];", f"plant_inverse_dynamics(q, qd, {v}, {vd}, est_m);",
+                       terms, ("inverse_dynamics",), ())
+    decl = f"tvsmc_real est_m[TVSMC_N], HB[TVSMC_N][{len(cols)}];"
     call = f"plant_regressor_terms(q, qd, {v}, {vd}, est_m, HB);"
-    if not cols:
-        call += "\n    (void)HB;"
     return RobustC(tables, decl, call, terms, ("regressor_terms",), cols)
