@@ -257,7 +257,8 @@ def _build_hardware(kp, hw: dict, plant, joints) -> Hardware:
             cls, kwargs = standard, dict(base[role])
         keys = component_keys(cls)
         given = {f: (joints.sized(kp("hardware", k), hw[k]) if flat_keys[k].kind == "joint" else hw[k])
-                 for k, (r, f) in FLAT_KEYS.items() if r == role and k in hw}
+                 for k, (r, f) in FLAT_KEYS.items()
+                 if r == role and k in hw and hw[k] is not flat_keys[k].default}   # a filled default: the arm's
         if table is not None:
             path = kp("hardware", role) + "."
             given.update({k: (joints.sized(path + k, v) if keys[k].kind == "joint" else v)
@@ -277,6 +278,9 @@ def _build_closed_loop(kp, s: dict, raw_ctl_keys: set, base_dir: Path | None = N
                                                           joints("simulation", "q0", 0.0),
                                                           joints("simulation", "qd0", 0.0), sim["state_bound"], 1,
                                                           integrator))
+    if sim.get("record_every", 1) > max(1, round(cfg.T / cfg.Ts)):
+        raise _bad(kp("simulation", "record_every"), sim["record_every"], f"be <= the run's {round(cfg.T / cfg.Ts)} "
+                   "control periods (simulation.T / simulation.Ts): else the figures show only t = 0")
     if s["metrics"]["T"] > cfg.T + 1e-12:
         raise _bad(kp("metrics", "T"), s["metrics"]["T"], f"be <= simulation.T = {cfg.T:g} [s]")
     model = _wrap(kp("controller", "model_payload"), lambda: plant.with_payload(ctl["model_payload"]))
@@ -384,6 +388,9 @@ def _hardware_section(where: str, raw) -> dict:
         cls = lookup(role, ctype, where=f"{where}{role}.type")
         given = check_section(f"{where}{role}.", component_section(role, cls.registered_name), table, fill=False)
         out[role] = {**given, "type": cls.registered_name}
+    for k, key in flat_schema.items():   # the defaults of the standard components (a sweep varies them)
+        if k not in out and FLAT_KEYS[k][0] not in out:
+            out[k] = key.default
     return out
 
 

@@ -22,7 +22,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import __version__
+from .._version import __version__
 from .._io import atomic_write_text
 from .ctext import CPrecision
 from .emitters import law_emitter_for, plant_emitter_for
