@@ -337,7 +337,9 @@ def test_cli_unwritable_output(tmp_path, capsys, step_toml, where):
     out = blocker if where == "file" else blocker / "sub"
     assert main(["codegen", str(cfg), "--case", "TVSMC", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"tvsmc: error: codegen: out = '{out}' is invalid") and "Traceback" not in err
+    # the command line checks --out before any work (tvsmc.cli.common.check_out), naming the option and the path
+    assert err.startswith(f"tvsmc: error: codegen: --out {out}") and "Traceback" not in err, err
+    assert len(err.splitlines()) == 1
     assert blocker.read_text() == "a file, not a folder"
 
 
