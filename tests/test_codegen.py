@@ -28,7 +28,8 @@ from tvsmc.control.base import Controller, ctrl_update
 ARM = TwoLinkArm(payload=0.2)
 DESIGNS = {
     # the paper's TVSMC (spec section 6), boundary layer
-    "tvsmc": SlidingModeController(ARM, "time_varying", tf=0.8, tn=0.4),
+    "tvsmc": SlidingModeController(ARM, "time_varying", tf=0.8, tn=0.4, K=[0.10, 0.02], D=[0.10, 0.02],
+                                   P={"m_p": 0.1}),
     # REA-GSMC with the pure sign function
     "rea_sign": SlidingModeController(ARM, "exponential", c=[8.0, 15.0], K=[0.3, 0.05], switching="sign"),
     # conventional SMC, one joint with phi = 0 (sign), one with a boundary layer
@@ -254,8 +255,8 @@ def test_unsupported_controller_is_named():
         def to_dict(self):
             return {}
 
-    with pytest.raises(ValueError, match=r"^controller = Other is not supported by codegen; supported: "
-                                         r"SlidingModeController"):
+    with pytest.raises(ValueError, match=r"^controller = Other \(compiled model NoneType\) has no C emitter: codegen "
+                                         r"writes C for the controllers 'gsmc', 'smc', "):
         generate(Other())
 
 
@@ -266,7 +267,7 @@ def test_unsupported_plant_model_is_named():
             return (self.parameters, self.consts)
 
     ctl = SlidingModeController(OtherArm(), "time_varying")
-    with pytest.raises(ValueError, match=r"^controller.model = OtherArm \(compiled model tuple\) is not supported"):
+    with pytest.raises(ValueError, match=r"^controller.model = OtherArm \(compiled model tuple\) has no C emitter"):
         generate(ctl)
 
 
@@ -336,7 +337,9 @@ def test_cli_unwritable_output(tmp_path, capsys, step_toml, where):
     out = blocker if where == "file" else blocker / "sub"
     assert main(["codegen", str(cfg), "--case", "TVSMC", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"tvsmc: error: codegen: out = '{out}' is invalid") and "Traceback" not in err
+    # the command line checks --out before any work (tvsmc.cli.common.check_out), naming the option and the path
+    assert err.startswith(f"tvsmc: error: codegen: --out {out}") and "Traceback" not in err, err
+    assert len(err.splitlines()) == 1
     assert blocker.read_text() == "a file, not a folder"
 
 
