@@ -206,17 +206,36 @@ def test_report_files_and_readers(tmp_path):
 
 @pytest.mark.parametrize("reader", ["polars", "duckdb"])
 def test_other_readers(tmp_path, reader):
-    """The documented one-liners of docs/sweep.md (optional libraries: skipped when absent)."""
+    """The documented one-liners of docs/sweep.md (optional libraries: skipped when absent) read
+    the same table as pyarrow (tvsmc.sweep.to_pandas) and pandas: every column, its values
+    (exactly; NaN and inf where they are) and its dtype, rows matched by ``index``."""
     lib = pytest.importorskip(reader)
     out = tmp_path / "out"
-    assert main(["sweep", str(write(tmp_path)), "--out", str(out), "--json"]) == 0
+    cfg = write(tmp_path)
+    # the friction of joint 2 given, so that hardware.coulomb[0] can be swept (not a default)
+    cfg.write_text(cfg.read_text() + "[hardware]\ncoulomb = [0.0, 0.006]\n")
+    assert main(["sweep", str(cfg), "--out", str(out), "--json"]) == 0
     glob = str(out / "runs" / "*.parquet")
     if reader == "polars":
         df = lib.read_parquet(glob).to_pandas()
     else:
         df = lib.sql(f"SELECT * FROM read_parquet('{glob}')").df()
     ref = to_pandas(out)
-    assert sorted(df["key"]) == sorted(ref["key"])
+    assert len(ref) == 6
+    pq = pytest.importorskip("pyarrow.parquet")
+    for other in (pd.read_parquet(out / "runs"), pq.read_table(out / "runs").to_pandas()):
+        other = other.sort_values("index", ignore_index=True)
+        pd.testing.assert_frame_equal(ref, other, check_exact=True)
+    # the table itself: a row per run with its key, the swept values and the metrics per joint
+    assert list(ref.columns[:5]) == ["key", "index", "case", "plant.payload", "hardware.coulomb[0]"]
+    assert sorted(ref["index"]) == list(range(6)) and ref["key"].nunique() == 6
+    assert str(ref["index"].dtype) == "int64" and ref["ok"].dtype == bool and ref["ok"].all()
+    assert {str(ref[c].dtype) for c in ref.columns if c.endswith(("_1", "_2"))} == {"float64"}
+    assert sorted(set(ref["plant.payload"])) == [0.0, 0.5] and ref["hardware.coulomb[0]"].between(0, 0.06).all()
+    assert list(df.columns) == list(ref.columns)
+    df = df.sort_values("index", ignore_index=True)
+    assert {c: str(df[c].dtype) for c in df.columns} == {c: str(ref[c].dtype) for c in ref.columns}
+    pd.testing.assert_frame_equal(df, ref, check_exact=True)
 
 
 def test_sensitivity_is_a_rank_correlation():
