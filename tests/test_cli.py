@@ -71,12 +71,32 @@ def test_design_json_schema(capsys):
     assert data["designs"][1]["tn"] == 0.4
 
 
-def test_design_plot(tmp_path, capsys):
+def test_design_plot(tmp_path, capsys, monkeypatch):
+    """The written PNG is the figure (size, not blank, both curves drawn) and the figure shows the
+    two designs: e(0) = e0, e(t) = 0 for t >= tf and f(0) = de0 + c e0 (spec section 4)."""
+    from figure_checks import FigureSpy, check_png, data_lines
+
+    spy = FigureSpy(monkeypatch)
     out = tmp_path / "fig.png"
     assert main(["design", "--c", "10", "--e0", "-1", "--tf", "0.8", "--tn", "0.2", "0.4", "--plot", str(out)]) == 0
-    assert out.stat().st_size > 10_000
     assert [p.name for p in tmp_path.iterdir()] == ["fig.png"]
     assert capsys.readouterr().out.strip().splitlines()[-1] == f"wrote {out}"
+    fig = spy.figure(out)
+    check_png(out, fig, colours=("C0", "C1"))
+    ax_e, ax_f, ax_zoom = fig.axes[:3]
+    labels = ["tf = 0.8 s, tn = 0.2 s", "tf = 0.8 s, tn = 0.4 s"]
+    for ax in (ax_e, ax_f, ax_zoom):
+        assert [ln.get_label() for ln in data_lines(ax)] == labels
+    for ln_e, ln_f, ln_z in zip(data_lines(ax_e), data_lines(ax_f), data_lines(ax_zoom)):
+        t, e = ln_e.get_xdata(), ln_e.get_ydata()
+        assert t[0] == 0.0 and t[-1] >= 0.8 and e[0] == pytest.approx(-1.0, abs=1e-12)
+        assert np.abs(e[t >= 0.8]).max() < 1e-9 and np.abs(e[t < 0.7]).min() > 1e-6
+        assert ln_f.get_ydata()[0] == pytest.approx(0.0 + 10 * -1.0, abs=1e-12)     # k = de0 + c e0
+        assert np.abs(ln_f.get_ydata()[ln_f.get_xdata() > 0.8]).max() < 1e-12
+        tz, ez = ln_z.get_xdata(), ln_z.get_ydata()                                 # mrad, around tf
+        assert tz[0] < 0.8 < tz[-1] and np.abs(ez[tz >= 0.8]).max() < 1e-6 and np.abs(ez[0]) > 1e-3
+    e1, e2 = (ln.get_ydata() for ln in data_lines(ax_e))
+    assert np.abs(e1 - e2).max() > 0.05                                              # two designs
 
 
 def test_design_plot_says_which_folders_it_created(tmp_path, capsys):

@@ -72,7 +72,7 @@ def readme_run(tmp_path_factory):
         if lang == "python":
             proc = subprocess.run([sys.executable, "-c", body], cwd=work, capture_output=True, text=True,
                                   timeout=BUDGET_S)
-            log.append(("python", body.splitlines()[0], proc.returncode, proc.stderr))
+            log.append(("python", body, proc.returncode, proc.stderr))
         elif lang == "bash":
             for line in body.splitlines():
                 cmd = line.split(" #")[0].strip()
@@ -94,9 +94,50 @@ def readme_run(tmp_path_factory):
     return work, log
 
 
-def test_readme_has_the_blocks_it_should():
-    kinds = [lang for lang, _ in blocks(README.read_text(encoding="utf-8"))]
-    assert kinds.count("python") >= 3 and kinds.count("bash") >= 4
+def _fences(text: str) -> list[tuple[str, str]]:
+    """(language, body) of every fenced block by a line scan: a second reading of the README,
+    independent of the regular expression of :func:`blocks` that the run uses."""
+    out, lang, body = [], None, []
+    for line in text.splitlines(keepends=True):
+        if line.startswith("```"):
+            if lang is None:
+                lang, body = line[3:].strip(), []
+            else:
+                out.append((lang, "".join(body)))
+                lang = None
+        elif lang is not None:
+            body.append(line)
+    assert lang is None, "README.md has an unclosed code block"
+    return out
+
+
+def test_the_blocks_that_ran_are_the_readme_s(readme_run):
+    """What the run executed is the README's blocks, by content and in order: every python block's
+    whole text and every line of every bash block (the two install one-liners logged as skipped).
+    The blocks it does not run are the error example (test below) and the ``console`` block,
+    which shows placeholders and the sweep extra's commands."""
+    _, log = readme_run
+    fences = _fences(README.read_text(encoding="utf-8"))
+    assert [what for kind, what, *_ in log if kind == "python"] == [b for lang, b in fences if lang == "python"]
+    lines = [ln.split(" #")[0].strip() for lang, b in fences if lang == "bash" for ln in b.splitlines()]
+    assert [what for kind, what, *_ in log if kind in ("bash", "skip")] == [ln for ln in lines if ln]
+    # blocks in another shell or Python dialect would not run: only the console block is one
+    not_run = [lang for lang, b in fences if lang in ("", "sh", "shell", "console", "py", "python3", "pycon")
+               and not b.startswith("tvsmc: error:")]
+    assert not_run == ["console"]
+
+
+def test_claims_block_prints_the_scenario_s_claims(readme_run):
+    """The block that runs my.toml (the built-in step scenario, written by ``tvsmc scenarios
+    --write step my.toml``) prints PASS and the text of each claim of that scenario, in order."""
+    from tvsmc import scenarios
+
+    work, _ = readme_run
+    (body,) = [b for lang, b in _fences(README.read_text(encoding="utf-8")) if lang == "python" and "claims" in b]
+    proc = subprocess.run([sys.executable, "-c", body], cwd=work, capture_output=True, text=True, timeout=BUDGET_S)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    claims = scenarios.load("step").claims
+    assert claims and proc.stdout.splitlines() == [f"PASS {c.text}" for c in claims]
 
 
 def test_every_block_runs(readme_run):
@@ -110,7 +151,10 @@ def test_every_block_runs(readme_run):
 
 def test_readme_outputs_exist(readme_run):
     work, _ = readme_run
-    assert (work / "fig1.png").stat().st_size > 10_000  # tvsmc design ... --plot fig1.png
+    from figure_checks import check_png
+
+    # tvsmc design ... --tn 0.2 0.4 0.6 --plot fig1.png: a real figure with its three curves drawn
+    check_png(work / "fig1.png", colours=("C0", "C1", "C2"))
     assert (work / "my.toml").exists()
     # simulate my.toml wrote results/my (renamed after its file), not over the reproduction's results/step
     assert json.loads((work / "results" / "my" / "metrics.json").read_text())["name"] == "my"
