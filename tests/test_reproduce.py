@@ -141,13 +141,22 @@ def test_report_lists_each_claim_and_embeds_figures(written):
     assert json.loads((out / "summary.json").read_text()) == summary(outcomes)
 
 
+#: Each case's forcing function as the built-in scenario files give it (fig1: ``[ideal] forcing``;
+#: step: each case's ``controller.forcing``; tn: ``[controller] forcing``), by scenario and label.
+FORCING = {
+    "fig1": {"tn = 0.2 s": "time_varying", "tn = 0.4 s": "time_varying", "tn = 0.6 s": "time_varying"},
+    "step": {"REA-GSMC": "exponential", "TVSMC": "time_varying"},
+    "tn": {"tn = 0.2 s": "time_varying", "tn = 0.4 s": "time_varying", "tn = 0.6 s": "time_varying"},
+}
+
+
 def _check_schema(data):
     assert set(data) == {"scenarios"}
     for s in data["scenarios"]:
         assert set(s) == {"name", "cases", "claims"}
+        assert [(c["label"], c["forcing"]) for c in s["cases"]] == list(FORCING[s["name"]].items()), s["name"]
         for c in s["cases"]:
             assert set(c) == {"label", "forcing", "tf", "tn", "payload", "joints"}
-            assert c["forcing"] in ("none", "exponential", "time_varying")
             assert len(c["joints"]) == (1 if s["name"] == "fig1" else 2)
             for j in c["joints"]:
                 assert set(j) == set(JSON_JOINT_KEYS)
