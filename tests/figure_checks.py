@@ -76,3 +76,27 @@ class FigureSpy:
         figs = [f for f, p in self.saved if p == Path(path)]
         assert len(figs) == 1, (path, [str(p) for _, p in self.saved])
         return figs[0]
+
+
+def check_comparison_figure(folder, name: str, spy: FigureSpy, data: dict, n_joints: int) -> None:
+    """``<name>.png`` / ``.pdf`` of ``tvsmc compare`` are real figures with every law's curve drawn;
+    the Figure's error panels (first row) hold one line per law, legend = the table's labels, all
+    from the same e(0) != 0, and each tuned law's plotted error stays inside 5 % of |e(0)| after
+    the settling time (5 %) that the table (``data``, metrics.json) reports for it."""
+    folder = Path(folder)
+    assert (folder / f"{name}.pdf").read_bytes()[:5] == b"%PDF-"
+    fig = spy.figure(folder / f"{name}.png")
+    labels = [law["label"] for law in data["laws"]]
+    check_png(folder / f"{name}.png", fig, colours=[f"C{k}" for k in range(min(len(labels), 10))])
+    axes = np.array(fig.axes).reshape(3, n_joints)
+    for j in range(n_joints):
+        lines = data_lines(axes[0, j])
+        assert [ln.get_label() for ln in lines] == labels, j
+        e0 = lines[0].get_ydata()[0]
+        assert abs(e0) > 1e-3, (j, e0)
+        for ln, law in zip(lines, data["laws"]):
+            t, e = np.asarray(ln.get_xdata()), np.asarray(ln.get_ydata())
+            assert t[0] == 0.0 and abs(e[0] - e0) <= 1e-12 * abs(e0), (law["label"], j)
+            ts = law["joints"][j]["settling_time"]
+            if law["tuned"] and ts is not None and ts < t[-1]:
+                assert np.abs(e[t > ts + 1e-9]).max() <= 0.05 * abs(e0) * (1 + 1e-9), (law["label"], j, ts)

@@ -56,10 +56,17 @@ def test_reaching_time_closed_form():
 
 
 # --------------------------------------------------------------------------- the built-in comparison
+_FIGURES: dict = {}
+
+
 @pytest.fixture(scope="module")
 def builtin(tmp_path_factory):
+    from figure_checks import FigureSpy
+
     out = tmp_path_factory.mktemp("cmp")
-    code = main(["reproduce", "compare", "--out", str(out), "--json"])
+    with pytest.MonkeyPatch.context() as mp:          # the saved Figure, for the figure test
+        _FIGURES[out] = FigureSpy(mp)
+        code = main(["reproduce", "compare", "--out", str(out), "--json"])
     data = json.loads((out / "compare" / "metrics.json").read_text())
     return code, out, data
 
@@ -87,10 +94,13 @@ def test_builtin_tuning_hits_the_target(builtin):
 
 
 def test_builtin_outputs_and_claims(builtin):
+    from figure_checks import check_comparison_figure
+
     code, out, data = builtin
     d = out / "compare"
-    for f in ("metrics.csv", "metrics.json", "report.md", "compare.png", "compare.pdf"):
+    for f in ("metrics.csv", "metrics.json", "report.md"):
         assert (d / f).stat().st_size > 0
+    check_comparison_figure(d, "compare", _FIGURES[out], data, n_joints=2)
     labels = [law["label"] for law in data["laws"]]
     assert labels[0] == "TVSMC" and {"SMC", "NTSMC", "STA", "CT", "PD+g"} <= set(labels)
     for law in data["laws"]:

@@ -33,10 +33,17 @@ def test_is_a_comparison_not_a_scenario_of_reproduce_all():
     assert "compare_ur5" not in scenarios.names() and "compare" not in scenarios.names()
 
 
+_FIGURES: dict = {}
+
+
 @pytest.fixture(scope="module")
 def builtin(tmp_path_factory):
+    from figure_checks import FigureSpy
+
     out = tmp_path_factory.mktemp("cmp_ur5")
-    code = main(["reproduce", "compare_ur5", "--out", str(out), "--json"])
+    with pytest.MonkeyPatch.context() as mp:          # the saved Figure, for the figure test
+        _FIGURES[out] = FigureSpy(mp)
+        code = main(["reproduce", "compare_ur5", "--out", str(out), "--json"])
     data = json.loads((out / "compare_ur5" / "metrics.json").read_text())
     return code, out, data
 
@@ -69,8 +76,11 @@ def test_tuning_hits_the_target(builtin):
 def test_outputs_and_claims_are_the_table(builtin):
     code, out, data = builtin
     d = out / "compare_ur5"
-    for f in ("metrics.csv", "metrics.json", "report.md", "compare_ur5.png", "compare_ur5.pdf"):
+    for f in ("metrics.csv", "metrics.json", "report.md"):
         assert (d / f).stat().st_size > 0
+    from figure_checks import check_comparison_figure
+
+    check_comparison_figure(d, "compare_ur5", _FIGURES[out], data, n_joints=6)
     for law in data["laws"]:
         assert len(law["joints"]) == 6 and set(law["joints"][0]) == set(COMPARE_METRICS)
     assert len((d / "metrics.csv").read_text().strip().splitlines()) == 1 + 6 * len(data["laws"])
