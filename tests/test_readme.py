@@ -26,6 +26,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -147,6 +148,33 @@ def test_every_block_runs(readme_run):
     ran = [what for kind, what, _, _ in log if kind == "bash"]
     assert "tvsmc reproduce all --out results" in ran and "tvsmc simulate my.toml --out results" in ran
     assert sum(kind == "skip" for kind, *_ in log) == 2  # exactly the two install one-liners
+
+
+def test_forcing_block_does_what_its_comments_say():
+    """The TimeVaryingForcing block, run as written, then its comments checked in the same
+    interpreter: e = 0 for t > tf (and |e(tf)| <= 1e-12), e(0) = e0 and f(0) = de0 + c e0 (the
+    paper's (C1)); fn.alpha is the alpha of e(tf) = 0, here found by numerical quadrature of
+    e(tf) = e0 exp(-c tf) + int_0^tf exp(-c (tf - t)) f(t) dt with f of (10), affine in alpha."""
+    (body,) = [b for lang, b in _fences(README.read_text(encoding="utf-8"))
+               if lang == "python" and "TimeVaryingForcing(" in b]
+    check = textwrap.dedent("""
+        import math
+        from scipy.integrate import quad
+        c, e0, de0, tf, tn = fn.c, fn.e0, fn.de0, fn.tf, fn.tn
+        assert np.all(e[t > tf] == 0.0) and abs(e[t == tf]).max() <= 1e-12, e[t >= tf][:3]
+        assert e[0] == e0 and abs(f[0] - (de0 + c * e0)) <= 1e-12
+        k, W = de0 + c * e0, math.pi / (tf - tn)
+        f0 = lambda s: k if s <= tn else k * (1 + math.cos(W * (s - tn))) / 2
+        f1 = lambda s: -math.sin(math.pi * s / (2 * tn)) if s <= tn else -(1 + math.cos(W * (s - tn))) / 2
+        opts = dict(points=[tn], epsabs=0.0, epsrel=1e-13, limit=200)
+        i0 = quad(lambda s: math.exp(-c * (tf - s)) * f0(s), 0.0, tf, **opts)[0]
+        i1 = quad(lambda s: math.exp(-c * (tf - s)) * f1(s), 0.0, tf, **opts)[0]
+        alpha = -(e0 * math.exp(-c * tf) + i0) / i1
+        assert abs(fn.alpha - alpha) <= 1e-9 * abs(alpha), (fn.alpha, alpha)
+        print("checked")
+    """)
+    proc = subprocess.run([sys.executable, "-c", body + check], capture_output=True, text=True, timeout=BUDGET_S)
+    assert proc.returncode == 0 and proc.stdout.splitlines() == ["checked"], proc.stderr[-2000:]
 
 
 def test_readme_outputs_exist(readme_run):
