@@ -71,7 +71,13 @@ def test_every_law_runs_in_reproduce():
     assert by["gsmc"].joints[0]["sigma0"] is not None and by["smc"].joints[0]["sigma0"] is None
 
 
-def test_simulate_cli_with_another_law_and_its_figure(tmp_path, capsys):
+def test_simulate_cli_with_another_law_and_its_figure(tmp_path, capsys, monkeypatch):
+    """The figure is decoded (a real image, both laws' curves drawn) and its panels hold the runs
+    the table reports: per joint, the error line's trapezoidal int_0^T |e| dt is the reported IAE and
+    the torque line's max |u| the reported peak torque."""
+    from figure_checks import FigureSpy, check_png, data_lines
+
+    spy = FigureSpy(monkeypatch)
     cfg = tmp_path / "mine.toml"
     cfg.write_text('name = "mine"\n[simulation]\nT = 0.05\n[metrics]\nT = 0.05\n'
                    '[[cases]]\nlabel = "NTSMC"\ncontroller = { type = "nonsingular_terminal", p = 7, q = 5 }\n'
@@ -79,7 +85,21 @@ def test_simulate_cli_with_another_law_and_its_figure(tmp_path, capsys):
     assert main(["simulate", str(cfg), "--out", str(tmp_path), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert [c["label"] for c in data["scenarios"][0]["cases"]] == ["NTSMC", "CT"]
-    assert (tmp_path / "mine" / "mine.png").stat().st_size > 0
+    png = tmp_path / "mine" / "mine.png"
+    fig = spy.figure(png)
+    check_png(png, fig, colours=("C0", "C1"))
+    axes = np.array(fig.axes[:8]).reshape(4, 2)
+    cases = data["scenarios"][0]["cases"]
+    for j in range(2):
+        e_lines, u_lines = data_lines(axes[0, j]), data_lines(axes[1, j])
+        assert [ln.get_label() for ln in e_lines] == [ln.get_label() for ln in u_lines] == ["NTSMC", "CT"]
+        for case, le, lu in zip(cases, e_lines, u_lines):
+            t, e = np.asarray(le.get_xdata()), np.asarray(le.get_ydata())
+            assert t[0] == 0.0 and t[-1] >= 0.05
+            m = t < 0.05                      # int_0^T |e| dt, T = metrics.T, e interpolated at T
+            iae = np.trapezoid(np.abs(np.append(e[m], np.interp(0.05, t, e))), np.append(t[m], 0.05))
+            assert iae == pytest.approx(case["joints"][j]["iae"], rel=1e-9), case["label"]
+            assert np.abs(lu.get_ydata()).max() == pytest.approx(case["joints"][j]["peak_torque"], rel=1e-9)
 
 
 @pytest.mark.parametrize("ctl, field", [
