@@ -3,7 +3,8 @@
 * ```python blocks run in a fresh interpreter each, in document order, in one scratch folder;
 * ```bash blocks: each ``tvsmc ...`` line runs in that folder through :func:`tvsmc.cli.main`
   (the function the ``tvsmc`` console script calls; ``tvsmc --version`` also goes through the
-  installed script), any other line through ``bash -c``; each must exit 0. The two install one-liners (``python3 -m venv ... && pip
+  installed script), any other line through ``bash -c``; each must exit 0, or with the status
+  its comment states (``# ... exit status 1 ...``). The two install one-liners (``python3 -m venv ... && pip
   install ...``) are skipped: they build a second virtual environment and install from the
   index, which is what CI itself does (``.ci/run``) before it runs this test;
 * the plain block with the one-line error is what ``tvsmc simulate`` prints for that file;
@@ -89,7 +90,11 @@ def readme_run(tmp_path_factory):
                     proc = subprocess.run(["bash", "-c", cmd], cwd=work, capture_output=True, text=True,
                                           timeout=BUDGET_S)
                     rc, err = proc.returncode, proc.stderr
-                log.append(("bash", cmd, rc, err))
+                # a line may state its exit status in its comment ("# ... exit status 1 ..."): it must
+                # be that one; every other line must exit 0
+                said = re.search(r"#.*\bexit status (\d+)", line)
+                expected = int(said[1]) if said else 0
+                log.append(("bash", cmd, 0 if rc == expected else (rc if rc != 0 else -1), err))
                 if cmd == "tvsmc reproduce all --out results":  # the later `simulate` replaces this report
                     shutil.copy(work / "results" / "report.html", work / "paper_report.html")
     return work, log

@@ -78,7 +78,7 @@ def test_fk_agrees_with_rotation_chain():
 
 @pytest.mark.parametrize("elbow", ["down", "up"])
 def test_rates_match_finite_differences(elbow):
-    ref = CircleReference(L1, L2, elbow=elbow)
+    ref = CircleReference(L1, L2, elbow=elbow, t_blend=1.0)
     t = np.linspace(0.0, 10.0, 2001)
     # q''' jumps at t = 0 and t = t_blend (q is C2, not C3), which spoils the O(h^2) estimate of
     # qdd there; the junction has its own test below
@@ -101,7 +101,7 @@ def test_cartesian_rates_match_circle():
 
 @pytest.mark.parametrize("elbow", ["down", "up"])
 def test_blend_junction_is_c2(elbow):
-    ref = CircleReference(L1, L2, elbow=elbow)
+    ref = CircleReference(L1, L2, elbow=elbow, t_blend=1.0)
     tb, d = ref.t_blend, 1e-12
     left, at, right = ref.evaluate(tb - d), ref.evaluate(tb), ref.evaluate(tb + d)
     for k in range(3):
@@ -120,7 +120,7 @@ def test_blend_junction_is_c2(elbow):
 
 
 def test_blend_starts_at_rest_at_q_start_and_holds_before():
-    ref = CircleReference(L1, L2)
+    ref = CircleReference(L1, L2, t_blend=1.0)
     for t in (-1.0, 0.0):
         q, qd, qdd = ref.evaluate(t)
         np.testing.assert_allclose(q, [-np.pi / 2, 0.0], atol=1e-15)
@@ -251,7 +251,7 @@ def test_ik_handles_stretched_arm_and_refuses_unreachable():
 
 
 def test_contour_error_and_frozen():
-    ref = CircleReference(L1, L2)
+    ref = CircleReference(L1, L2, t_blend=1.0)
     np.testing.assert_allclose(ref.contour_error([[0.1, -0.1], [0.2, -0.1], [0.15, -0.1]]),
                                [0.05, 0.05, 0.0], atol=1e-15)
     assert ref.contour_error((0.1, -0.1)).shape == ()

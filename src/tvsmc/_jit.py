@@ -29,7 +29,8 @@ import pickle
 
 from numba.core.caching import CompileResultCacheImpl, FunctionCache, IndexDataCacheFile, _CacheLocator
 
-__all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "is_model", "package_stamp"]
+__all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "is_model", "package_stamp", "note_plugin",
+           "plugin_sources"]
 
 #: Options of every compiled function of the package.
 JIT_OPTIONS = {"nogil": True, "error_model": "numpy"}
@@ -130,9 +131,7 @@ class _PackageCache(FunctionCache):
         self._plugin_files = {}
 
     def _file_for(self, sig):
-        from ._registry import external_sources
-
-        ext = external_sources(sig)
+        ext = plugin_sources(sig)
         if not ext:
             return self._cache_file
         tag = hashlib.sha256("\0".join(path for path, _ in ext).encode()).hexdigest()[:12]
@@ -147,15 +146,11 @@ class _PackageCache(FunctionCache):
         # a component registered from outside the package (a user's own law in their module) is
         # compiled into this function; its file is not part of package_stamp(), so its digest
         # joins the key of this signature: an edited plug-in is a miss, never a stale hit
-        from ._registry import external_sources
-
-        return (*super()._index_key(sig, codegen), tuple(d for _, d in external_sources(sig)))
+        return (*super()._index_key(sig, codegen), tuple(d for _, d in plugin_sources(sig)))
 
     @staticmethod
     def _uncachable(sig) -> bool:
-        from ._registry import external_sources
-
-        return any(d == "" for _, d in external_sources(sig))   # a plug-in without a source file
+        return any(d == "" for _, d in plugin_sources(sig))   # a plug-in without a source file
 
     def _load_overload(self, sig, target_context):
         if not self._enabled or self._uncachable(sig):
@@ -170,6 +165,52 @@ class _PackageCache(FunctionCache):
         self._impl.locator.ensure_cache_path()
         key = self._index_key(sig, data.codegen)
         self._file_for(sig).save(key, self._impl.reduce(data))
+
+
+# --------------------------------------------------------------------------- plug-in components
+_PLUGINS: dict = {}   # compiled-model class of a component from outside the package -> its source file (or None)
+
+
+def note_plugin(model_cls, source) -> None:
+    """Record that ``model_cls`` belongs to a component defined outside the package, in the file
+    ``source`` (None where there is none); called by :func:`tvsmc.register`."""
+    _PLUGINS[model_cls] = source
+
+
+def plugin_sources(sig) -> tuple:
+    """(path, SHA-256 digest) of the files of the plug-in components in a numba signature.
+
+    Machine code compiled for a component defined outside the package is keyed to that
+    component's file, so an edit to the file is a cache miss, never a stale hit. A component
+    defined where there is no file has the digest ``""``: its machine code is not cached at all.
+    """
+    if not _PLUGINS:
+        return ()
+    found: set = set()
+    _walk(sig, found, set())
+    return tuple((str(p), hashlib.sha256(p.read_bytes()).hexdigest() if p is not None and p.is_file() else "")
+                 for p in sorted(found, key=str))
+
+
+def _walk(ty, found: set, seen: set) -> None:
+    if id(ty) in seen:
+        return
+    seen.add(id(ty))
+    cls = getattr(ty, "instance_class", None)
+    if cls is not None and cls in _PLUGINS:
+        found.add(_PLUGINS[cls])
+    if isinstance(ty, (tuple, list)):
+        for t in ty:
+            _walk(t, found, seen)
+        return
+    for attr in ("types", "args"):
+        sub = getattr(ty, attr, None)
+        if isinstance(sub, (tuple, list)):
+            for t in sub:
+                _walk(t, found, seen)
+    dtype = getattr(ty, "dtype", None)
+    if dtype is not None and not isinstance(dtype, (str, int)):
+        _walk(dtype, found, seen)
 
 
 def jit(fn=None, **options):

@@ -29,13 +29,14 @@ their module's source (see :func:`external_sources`), so an edited plug-in never
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import importlib
 import math
 import sys
 from dataclasses import MISSING, dataclass
 from pathlib import Path
 from typing import Any, Callable
+
+from ._jit import OVERLOAD, is_model, note_plugin
 
 __all__ = ["Key", "param", "register", "define_role", "lookup", "components", "component_keys", "role_of",
            "external_sources", "ROLES", "ENTRY_POINT_GROUP"]
@@ -135,7 +136,6 @@ class _Role:
 #: role name -> its declaration (filled by the role's base module at import).
 ROLES: dict[str, _Role] = {}
 _COMPONENTS: dict[str, dict[str, type]] = {}
-_EXTERNAL: dict[type, Path] = {}  # compiled-model class -> source file of a component from outside the package
 
 
 def define_role(name: str, base: type, functions: dict, doc: str = "") -> None:
@@ -152,8 +152,6 @@ def _const(value):
 
 def _write_overload(stub, model_cls, impl) -> None:
     from numba.extending import overload
-
-    from ._jit import OVERLOAD, is_model
 
     def typer(*args):
         if is_model(args[0], model_cls):
@@ -209,7 +207,7 @@ def register(role: str, name: str, *, model: type | None = None, **impls) -> Cal
             mod_file = getattr(sys.modules.get(cls.__module__), "__file__", None)
             src = Path(mod_file).resolve() if mod_file else None
             if src is None or _PACKAGE_DIR not in src.parents:
-                _EXTERNAL[model] = src    # None: defined where there is no file (a notebook, python -c)
+                note_plugin(model, src)    # src None: defined where there is no file (a notebook, python -c)
         _COMPONENTS[role][name] = cls
         cls.registered_name = name
         cls.registered_role = role
@@ -295,37 +293,8 @@ def lookup(role: str, name, *, allow_import: tuple[str, ...] = (), where: str = 
 
 # --------------------------------------------------------------------------- caches of plug-ins
 def external_sources(sig) -> tuple[tuple[str, str], ...]:
-    """(path, SHA-256 digest) of the source files of the plug-in components in a numba signature.
+    """(path, SHA-256 digest) of the source files of the plug-in components in a numba signature
+    (:func:`tvsmc._jit.plugin_sources`, which the package cache keys such code to)."""
+    from ._jit import plugin_sources
 
-    Part of the package cache's index key (:mod:`tvsmc._jit`): machine code compiled for a
-    component defined outside the package is keyed to that component's file, so an edit to the
-    file is a cache miss, never a stale hit. A component defined where there is no file has the
-    digest ``""``: its machine code is not cached at all.
-    """
-    if not _EXTERNAL:
-        return ()
-    found: set[Path] = set()
-    _walk(sig, found, set())
-    return tuple((str(p), hashlib.sha256(p.read_bytes()).hexdigest() if p is not None and p.is_file() else "")
-                 for p in sorted(found, key=str))
-
-
-def _walk(ty, found: set, seen: set) -> None:
-    if id(ty) in seen:
-        return
-    seen.add(id(ty))
-    cls = getattr(ty, "instance_class", None)
-    if cls is not None and cls in _EXTERNAL:
-        found.add(_EXTERNAL[cls])
-    if isinstance(ty, (tuple, list)):
-        for t in ty:
-            _walk(t, found, seen)
-        return
-    for attr in ("types", "args"):
-        sub = getattr(ty, attr, None)
-        if isinstance(sub, (tuple, list)):
-            for t in sub:
-                _walk(t, found, seen)
-    dtype = getattr(ty, "dtype", None)
-    if dtype is not None and not isinstance(dtype, (str, int)):
-        _walk(dtype, found, seen)
+    return plugin_sources(sig)

@@ -20,6 +20,7 @@ from ._registry import Key, component_keys, components
 from .hardware.config import FLAT_KEYS, PAPER_FRICTION, PAPER_TORQUE_LIMIT
 from .hardware.config import STANDARD_COMPONENTS as _HW_STANDARD
 from .sim.simulate import MAX_SUBSTEPS, PAPER_TS
+from .trajectories import CircleReference
 
 __all__ = ["Key", "SCHEMA", "CLAIM_SCHEMA", "CLAIM_COMMON", "CASE_LABEL", "HARDWARE_ROLES", "SchemaError",
            "check_value", "check_section", "component_section", "controller_section", "hardware_flat_keys",
@@ -29,6 +30,9 @@ __all__ = ["Key", "SCHEMA", "CLAIM_SCHEMA", "CLAIM_COMMON", "CASE_LABEL", "HARDW
 def _f(default, doc, unit="", lo=None, hi=None, lo_open=False, hi_open=False, kind="float", **kw):
     return Key(kind, default, doc, unit, lo, hi, lo_open, hi_open, **kw)
 
+
+#: One default for the circle's blend, the class's (``CircleReference.t_blend``), in Python and TOML.
+_CIRCLE_T_BLEND = next(f.default for f in dataclasses.fields(CircleReference) if f.name == "t_blend")
 
 #: Hardware roles of ``[hardware.<role>]`` tables, in order.
 HARDWARE_ROLES = ("sensor", "actuator", "delay", "disturbance")
@@ -75,7 +79,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "radius": _f(0.05, "circle: radius r", "m", lo=0, lo_open=True),
         "omega": _f(1.28, "circle: angular rate omega (negative: clockwise)", "rad/s"),
         "elbow": Key("str", "down", "circle: inverse-kinematics branch ('down': q2 > 0)", choices=("down", "up")),
-        "t_blend": _f(0.0, "circle: duration of a joint-space quintic from q_start onto the circle (0: the paper's "
+        "t_blend": _f(_CIRCLE_T_BLEND, "circle: duration of a joint-space quintic from q_start onto the circle (0: the paper's "
                       "raw reference, the forcing function removes the initial error)", "s", lo=0),
         "q_start": _f(None, "circle: where the blend starts; default simulation.q0", "rad", kind="joint"),
         "workspace_margin": _f(1e-3, "circle: minimum distance of the path from the workspace boundary", "m", lo=0),

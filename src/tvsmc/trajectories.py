@@ -240,9 +240,10 @@ class CircleReference(Reference):
         right of the base the elbow then lies below / above the base-to-tip line). Default "down".
     t_blend : float
         Duration in s of the joint-space blend, >= 0; 0 follows the circle from t = 0 (the paper's
-        raw reference, with an initial tracking error). Default 1.0 s, about 0.2 of a revolution
-        at w = 1.28: with the paper's arm and elbow "down" the blend moves q2 by 1.94 rad with
-        peak |qd_d| = 3.3 rad/s and |qdd_d| = 9.9 rad/s^2 (circle alone: 0.74 and 1.3).
+        raw reference, with an initial tracking error; the default, as in scenario files). With
+        t_blend = 1.0 s, about 0.2 of a revolution at w = 1.28, the paper's arm and elbow "down",
+        the blend moves q2 by 1.94 rad with peak |qd_d| = 3.3 rad/s and |qdd_d| = 9.9 rad/s^2
+        (circle alone: 0.74 and 1.3).
     q_start : tuple of float, shape (2,)
         Joint angles in rad where the blend starts at rest. Default (-pi/2, 0): arm hanging down,
         tip at (0, -(l1 + l2)) (paper.md section 7).
@@ -260,7 +261,7 @@ class CircleReference(Reference):
 
     Examples
     --------
-    >>> ref = CircleReference(0.117, 0.105)
+    >>> ref = CircleReference(0.117, 0.105, t_blend=1.0)   # blended from q_start onto the circle
     >>> q, qd, qdd = ref.evaluate(0.0)
     >>> bool(np.allclose(q, [-np.pi / 2, 0.0]))
     True
@@ -274,7 +275,7 @@ class CircleReference(Reference):
     radius: float = 0.05
     omega: float = 1.28
     elbow: str = "down"
-    t_blend: float = 1.0
+    t_blend: float = 0.0
     q_start: tuple[float, float] = (-np.pi / 2, 0.0)
     workspace_margin: float = 1e-3
     _q1_offset: float = field(init=False, repr=False, compare=False)

@@ -71,9 +71,29 @@ def cmd_reproduce(args) -> int:
         studies = list(scenarios.RUNNERS)   # 'all' includes the studies with their own runner
     named = comparisons or promises or studies
     todo = names(rest) if rest or every or not named else []  # every name checked before anything runs
-    codes = [reproduce_builtin(n, args) for n in comparisons]
-    codes += [reproduce_promise(n, args) for n in promises]
-    if todo or every or not named:
-        codes.append(run_scenarios([scenarios.load(n) for n in todo], args))
-    codes += [run_study(n, args) for n in studies]
+    parts = [(None, lambda: run_scenarios([scenarios.load(n) for n in todo], args))] if todo or every or not named \
+        else []
+    parts += [("comparisons", lambda n=n: reproduce_builtin(n, args)) for n in comparisons]
+    parts += [("promises", lambda n=n: reproduce_promise(n, args)) for n in promises]
+    parts += [("studies", lambda n=n: run_study(n, args)) for n in studies]
+    if not args.json or len(parts) == 1:
+        return max(run() for _, run in parts)
+    # --json: one JSON object on stdout, the scenarios' {"scenarios": [...]} with the other
+    # built-ins' objects under "comparisons", "promises" and "studies"
+    import contextlib
+    import io
+    import json
+
+    merged: dict = {"scenarios": []}
+    codes = []
+    for key, run in parts:
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            codes.append(run())
+        obj = json.loads(buf.getvalue())
+        if key is None:
+            merged["scenarios"] = obj["scenarios"]
+        else:
+            merged.setdefault(key, []).append(obj)
+    print(json.dumps(merged))
     return max(codes)

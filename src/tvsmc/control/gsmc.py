@@ -305,6 +305,14 @@ class SlidingModeController(Controller):
               else per_joint(owner, "tn", self.tn, n, (lambda a: a > 0) if tv else np.isfinite, "be > 0 [s]"))
         if tv:
             require(tn < tf, owner, "tn", tn, f"satisfy 0 < tn < tf (tf = {fmt(tf)})")
+            # alpha (14) is linear in (e(0), e'(0)): finite for a unit error means finite for any
+            from ..forcing.time_varying import TimeVaryingForcing
+
+            try:
+                TimeVaryingForcing(c, np.ones(n), np.zeros(n), tf, tn)
+            except ValueError:
+                raise ValueError(f"{owner}: tf = {fmt(tf)} is invalid: alpha (14) is not finite for c = {fmt(c)}, "
+                                 f"tn = {fmt(tn)} (the design is outside floating-point range)") from None
         if isinstance(self.P, dict):
             unknown = sorted(set(self.P) - set(names))
             if unknown:
