@@ -36,7 +36,8 @@ CHILD = textwrap.dedent('''
     from numba.extending import overload
     from scipy.integrate import quad
     from tvsmc._jit import OVERLOAD, is_model
-    from tvsmc.plants.base import Manipulator, plant_gravity, plant_inverse_dynamics, plant_make_data, plant_regressor
+    from tvsmc.plants.base import (Manipulator, plant_gravity, plant_inverse_dynamics, plant_make_data, plant_mass,
+                                   plant_regressor)
     from tvsmc import (ComputedTorque, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
                        SlidingModeController, SuperTwistingSMC, TerminalSMC)
 
@@ -82,6 +83,17 @@ CHILD = textwrap.dedent('''
                         c += math.sin(q[i] - q[j]) * qd[j] * v[j]
                     out[i] = (model.p[i] * vd[i] + model.p[n] * tot + model.p[n + 1 + i] * math.cos(q[i])
                               + model.p[2 * n + 1] * c)
+            return impl
+
+    @overload(plant_mass, **OVERLOAD)
+    def _m(model, data, q, M):
+        if is_model(model, ChainModel):
+            def impl(model, data, q, M):
+                n = q.size
+                for i in range(n):
+                    for j in range(n):
+                        M[i, j] = model.p[n]
+                    M[i, i] += model.p[i]
             return impl
 
     @overload(plant_gravity, **OVERLOAD)
