@@ -295,3 +295,26 @@ def test_cli_plugin_option_imports_the_users_module(tmp_path, monkeypatch, capsy
     assert main(["--plugin", "no_such_plugin_module", "simulate", str(cfg)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("tvsmc: error: --plugin no_such_plugin_module: cannot import it") and "\n" not in err
+
+
+def test_a_sweep_varies_a_key_of_a_component_table():
+    """`hardware.sensor.L` (a velocity estimator's gain) is a sweep key like any other (issue 15,
+    item 5): the plan sets it in the [hardware.sensor] table, each run builds that estimator."""
+    from tvsmc.sweep.plan import make_plan
+    from tvsmc.sweep.runner import run_one
+
+    doc = {"name": "sw", "simulation": {"T": 0.01}, "metrics": {"T": 0.01},
+           "hardware": {"sensor": {"type": "differentiator", "order": 2, "L": 2000.0}},
+           "cases": [{"label": "a"}],
+           "sweep": {"params": [{"key": "hardware.sensor.L", "values": [500.0, 8000.0]},
+                                {"key": "hardware.sensor.order", "values": [2, 3]}]}}
+    plan = make_plan(doc, "<dict>")
+    assert len(plan.runs) == 4 and len({r.key for r in plan.runs}) == 4
+    built = []
+    for run in plan.runs:
+        d = __import__("tvsmc.sweep.spec", fromlist=["apply_overrides"]).apply_overrides(plan.doc, run.applied)
+        sensor = parse_scenario(d).cases[0].experiment.hardware.sensor
+        built.append((float(np.asarray(sensor.L).flat[0]), sensor.order))
+    assert sorted(built) == [(500.0, 2), (500.0, 3), (8000.0, 2), (8000.0, 3)]
+    status, mets, _ = run_one(plan.doc, "<dict>", plan.runs[0].case, plan.runs[0].applied, plan.n_joints)
+    assert status == "ok" and np.all(np.isfinite(mets["iae"]))

@@ -321,7 +321,7 @@ def _build_ideal(kp, s: dict):
         fn = _wrap(kp("ideal"), lambda: TimeVaryingForcing(d["c"], d["e0"], d["de0"], d["tf"], tn))
         return fn, d["tf"], tn
     if kind == "none" and d["de0"] + d["c"] * d["e0"] != 0.0:
-        raise _bad(kp("ideal", "forcing"), kind, "be 'exponential' or 'time_varying' here: conventional SMC has an "
+        raise _bad(kp("ideal", "forcing"), kind, "be 'exponential' or 'time_varying' here: unforced GSMC (f = 0) has an "
                    f"ideal sliding response only when s(0) = de0 + c e0 = 0 (here {d['de0'] + d['c'] * d['e0']:g})")
     cls = ExponentialForcing if kind == "exponential" else ZeroForcing
     return _wrap(kp("ideal"), lambda: cls(d["c"], d["e0"], d["de0"])), None, None

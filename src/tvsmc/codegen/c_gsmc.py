@@ -155,8 +155,8 @@ static void forcing(int i, tvsmc_real tau, tvsmc_real e0, tvsmc_real de0, tvsmc_
         forcing_text = "REA-GSMC, exponential forcing (7)"
     elif ctl.forcing == "none":
         alpha_init = zero
-        forcing_call = f"f = {zero};  /* conventional SMC: f = 0 in (2) */\n        fd = {zero};"
-        forcing_text = "conventional SMC, no forcing function (f = 0)"
+        forcing_call = f"f = {zero};  /* unforced GSMC: f = 0 in (2) */\n        fd = {zero};"
+        forcing_text = "unforced GSMC, no forcing function (f = 0)"
     else:  # pragma: no cover - SlidingModeController validates forcing
         raise ValueError(f"controller.forcing = {ctl.forcing!r} is invalid: codegen supports none, exponential, "
                          "time_varying")

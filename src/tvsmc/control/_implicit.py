@@ -10,7 +10,7 @@ with sigma_(k+1) predicted by the nominal discrete sliding dynamics. The solutio
 projection onto [-1, 1]; on the sliding surface xi is strictly inside (no switching) and the
 nominal sigma is 0 after finitely many samples.
 
-**GSMC, REA-GSMC, TVSMC and conventional SMC** (:func:`implicit_switch`): with an exact model,
+**GSMC (unforced, REA-GSMC, TVSMC) and conventional SMC (Slotine-Li)** (:func:`implicit_switch`): with an exact model,
 the laws u = H p_hat - K sigma - Gamma sgn(sigma) give M sigma' + C sigma = -K sigma -
 Gamma sgn(sigma). Over one sample h, with the linear term at sigma_k (explicit) and the switch
 at sigma_(k+1) (implicit), and C sigma (O(|sigma|), zero on the surface) left out::

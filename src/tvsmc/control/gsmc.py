@@ -221,7 +221,7 @@ class SlidingModeController(Controller):
     model : Manipulator
         The controller's model, evaluated at its own parameters p_hat (e.g. ``TwoLinkArm(payload=0.2)``).
     forcing : {"none", "exponential", "time_varying"}
-        Conventional SMC, REA-GSMC (7) or TVSMC (10)-(14).
+        Unforced GSMC (f = 0, with a reaching phase), REA-GSMC (7) or TVSMC (10)-(14).
     c : float or ndarray, shape (n,)
         Slopes of (2) [1/s], > 0. Paper: 10.
     K : float or ndarray, shape (n,)
@@ -260,7 +260,7 @@ class SlidingModeController(Controller):
 
     model: Manipulator
     forcing: str = param("time_varying", kind="str", choices=tuple(FORCING_KINDS),
-                         doc="forcing function: conventional SMC (f = 0), REA-GSMC (7) or TVSMC (10)")
+                         doc="forcing function: none (unforced GSMC, f = 0), REA-GSMC (7) or TVSMC (10)")
     c: np.ndarray = param(10.0, kind="joint", unit="1/s", lo=0, lo_open=True, doc="slopes c of the switching function (2)")
     K: np.ndarray = param(0.1, kind="joint", unit="N m s/rad", lo=0, lo_open=True, doc="linear feedback gains of (6)")
     D: np.ndarray = param(0.0, kind="joint", unit="N m", lo=0, doc="disturbance bounds |d_i| <= D_i of (6)")

@@ -1,4 +1,7 @@
-"""Conventional SMC: no forcing function, f = 0."""
+"""Unforced GSMC: no forcing function, f = 0 (the paper's "conventional" sliding surface e' + c e = 0).
+
+Not to be confused with :class:`tvsmc.control.ConventionalSMC` (Slotine and Li), a law of its own.
+"""
 
 from __future__ import annotations
 
@@ -18,7 +21,7 @@ __all__ = ["ZeroForcing", "zero_state"]
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def zero_state(t, c, e0, de0):
-    """(f, f', e, e', e'') of conventional SMC on the sliding surface e' = -c e.
+    """(f, f', e, e', e'') of unforced GSMC (f = 0) on the sliding surface e' = -c e.
 
     Valid for the error only when s(0) = de0 + c e0 = 0.
     """
@@ -77,7 +80,7 @@ class ZeroForcing(ForcingFunction):
         if which >= 2 and not np.all(self.on_surface):
             raise ValueError(
                 "ZeroForcing: the ideal sliding response exists only when s(0) = de0 + c e0 = 0, "
-                f"but s(0) = {fmt(self.k)}; conventional SMC first has a reaching phase "
+                f"but s(0) = {fmt(self.k)}; unforced GSMC first has a reaching phase "
                 "(sigma sigma' <= -eta |sigma|), so use ExponentialForcing or TimeVaryingForcing "
                 "for a motion that starts on the surface"
             )

@@ -15,7 +15,8 @@ import json
 from dataclasses import dataclass
 
 from ..experiment_config import parse_scenario
-from .spec import SweepSpec, apply_overrides, base_document, canonical_json, merge_settings, parse_sweep, split_key
+from .spec import (SweepSpec, apply_overrides, base_document, canonical_json, get_in, merge_settings, parse_sweep,
+                   split_key)
 
 __all__ = ["Run", "Plan", "make_plan", "definition_hash", "value_type"]
 
@@ -89,7 +90,7 @@ def _vkey(v):
 
 def _get(settings: dict, key: str):
     sec, name, idx = split_key(key, key)
-    v = settings.get(sec, {}).get(name)
+    v = get_in(settings.get(sec, {}), name)
     if idx is not None and isinstance(v, list):
         return v[idx]
     return v
@@ -197,7 +198,7 @@ def make_plan(doc: dict, source: str = "<dict>") -> Plan:
                 dup += 1
                 continue
             seen.add(key)
-            applied = {f"{sec}.{name}": merged[sec][name] for sec, name, _ in (parts[k] for k in ovr)}
+            applied = {f"{sec}.{name}": get_in(merged[sec], name) for sec, name, _ in (parts[k] for k in ovr)}
             runs.append(Run(len(runs), c.label, ovr, key, applied))
     types = {p.key: value_type(r.overrides[p.key] for r in runs) for p in spec.params}
     return Plan(scn.name, base, source, spec, tuple(runs), n, definition_hash(doc), dup, types)

@@ -48,7 +48,8 @@ import numpy as np
 
 from .samplers import SAMPLERS, Distribution
 
-__all__ = ["SweepParam", "SweepSpec", "MetricBound", "Question", "parse_sweep", "parse_bound", "split_key",
+__all__ = ["SweepParam", "SweepSpec", "MetricBound", "Question", "parse_sweep", "parse_bound", "split_key", "get_in",
+           "has_in", "set_in",
            "apply_overrides", "merge_settings", "base_document", "canonical_json", "run_key", "METRICS", "EXTRA_METRICS"]
 
 try:  # the simulator's per-joint metrics (names only; the values come from simulate_batch)
@@ -62,16 +63,20 @@ EXTRA_METRICS = ("peak_command", "limit_ratio", "time_at_limit")
 #: Every per-joint metric of a sweep row (columns ``<metric>_<joint>``, joints from 1).
 METRICS = tuple(_SIM_METRICS) + EXTRA_METRICS
 
-_KEY_RE = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?")
+_KEY_RE = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)?)(?:\[(\d+)\])?")
 _STRIP = ("sweep", "tune", "claims")
 
 
 def split_key(path: str, key) -> tuple[str, str, int | None]:
-    """``"controller.K[1]"`` -> ``("controller", "K", 1)``; ``path`` names the field in errors."""
+    """``"controller.K[1]"`` -> ``("controller", "K", 1)``; ``path`` names the field in errors.
+
+    A key of a component table is ``section.table.name``: ``"hardware.sensor.L[0]"`` ->
+    ``("hardware", "sensor.L", 0)`` (the name is a path inside the section, see :func:`get_in`).
+    """
     m = _KEY_RE.fullmatch(key) if isinstance(key, str) else None
     if m is None:
-        raise ValueError(f"{path} = {key!r} is invalid: must be a dotted key 'section.name' or 'section.name[j]' "
-                         "(e.g. 'plant.payload', 'controller.K[1]')")
+        raise ValueError(f"{path} = {key!r} is invalid: must be a dotted key 'section.name', 'section.name[j]' or "
+                         "'section.table.name' (e.g. 'plant.payload', 'controller.K[1]', 'hardware.sensor.L')")
     sec, name, idx = m.groups()
     return sec, name, None if idx is None else int(idx)
 
@@ -316,7 +321,42 @@ def base_document(doc: dict) -> dict:
     return {k: copy.deepcopy(v) for k, v in doc.items() if k not in _STRIP}
 
 
+def get_in(table, name: str):
+    """``table[name]`` where ``name`` may be a path ``"sensor.L"`` (a component table's key); None if absent."""
+    for part in name.split("."):
+        if not isinstance(table, dict):
+            return None
+        table = table.get(part)
+    return table
+
+
+def set_in(table: dict, name: str, value) -> None:
+    """``table[name] = value`` where ``name`` may be a path ``"sensor.L"`` (tables created as needed)."""
+    *head, last = name.split(".")
+    for part in head:
+        table = table.setdefault(part, {})
+    table[last] = value
+
+
+def has_in(table, name: str) -> bool:
+    """Whether the path ``name`` exists in ``table``."""
+    *head, last = name.split(".")
+    for part in head:
+        table = table.get(part) if isinstance(table, dict) else None
+    return isinstance(table, dict) and last in table
+
+
 def _set(table: dict, name: str, idx: int | None, value, current, n: int | None = None) -> None:
+    if "." in name:   # a key of a component table inside the section: [hardware.sensor] L
+        head, rest = name.split(".", 1)
+        sub = table.get(head)
+        if not isinstance(sub, dict):
+            raise ValueError(f"{head}.{rest}: the scenario has no table {head} to set {rest} in (give it, with its "
+                             "type, in the scenario)")
+        sub = dict(sub)
+        table[head] = sub
+        _set(sub, rest, idx, value, current, n)
+        return
     if idx is None:
         table[name] = value
         return
@@ -345,13 +385,13 @@ def apply_overrides(doc: dict, overrides: dict, defaults: dict | None = None, n:
     out = copy.deepcopy(doc)
     for key, value in overrides.items():
         sec, name, idx = split_key(key, key)
-        cur = (defaults or {}).get(sec, {}).get(name)
+        cur = get_in((defaults or {}).get(sec, {}), name)
         shared = out.setdefault(sec, {})
         if not isinstance(shared, dict):
             raise ValueError(f"{sec} = {shared!r} is invalid: must be a table")
         _set(shared, name, idx, value, cur, n)
         for case in out.get("cases", []):
-            if isinstance(case, dict) and isinstance(case.get(sec), dict) and name in case[sec]:
+            if isinstance(case, dict) and isinstance(case.get(sec), dict) and has_in(case[sec], name):
                 _set(case[sec], name, idx, value, cur, n)
     return out
 
@@ -376,5 +416,5 @@ def merge_settings(settings: dict, overrides: dict, n: int | None = None) -> dic
     out = {sec: dict(v) if isinstance(v, dict) else v for sec, v in settings.items()}
     for key, value in overrides.items():
         sec, name, idx = split_key(key, key)
-        _set(out.setdefault(sec, {}), name, idx, value, out.get(sec, {}).get(name), n)
+        _set(out.setdefault(sec, {}), name, idx, value, get_in(out.get(sec, {}), name), n)
     return out

@@ -47,7 +47,8 @@ from .._io import atomic_write_text
 from ..experiment_config import parse_scenario
 from .plan import definition_hash, make_plan
 from .runner import run_one
-from .spec import MetricBound, apply_overrides, base_document, merge_settings, parse_bound, split_key
+from .spec import MetricBound, apply_overrides, base_document, get_in, has_in, merge_settings, parse_bound, set_in,
+                   split_key
 from .toml_out import dumps
 
 __all__ = ["TuneSpec", "parse_tune", "run_tune"]
@@ -157,7 +158,7 @@ def parse_tune(table, path: str = "tune", settings: dict | None = None) -> TuneS
     if settings is not None:
         for i, d in enumerate(space):
             sec, name, _ = split_key(f"{path}.space[{i}].key", d.key)
-            if not isinstance(settings.get(sec), dict) or name not in settings[sec]:
+            if not isinstance(settings.get(sec), dict) or not has_in(settings[sec], name):
                 known = sorted(settings[sec]) if isinstance(settings.get(sec), dict) else sorted(settings)
                 raise ValueError(f"{path}.space[{i}].key = {d.key!r} is not a key of the scenario; "
                                  f"{'keys of [' + sec + ']' if isinstance(settings.get(sec), dict) else 'sections'}: "
@@ -329,7 +330,7 @@ def _study(optuna, spec, base, source, case, n, settings, points, label, fixed, 
             design[d.key] = (trial.suggest_categorical(d.key, list(d.values)) if d.values
                              else trial.suggest_float(d.key, d.lo, d.hi, log=d.log))
         merged = merge_settings(settings, design, n)  # indexed keys (K[1]) -> whole values
-        design = {k: merged[split_key(k, k)[0]][split_key(k, k)[1]] for k in design}
+        design = {k: get_in(merged[split_key(k, k)[0]], split_key(k, k)[1]) for k in design}
         design = {f"{split_key(k, k)[0]}.{split_key(k, k)[1]}": v for k, v in design.items()}
         res = _evaluate(base, source, case, n, design, points, workers)
         mets = [m for _, m in res]
@@ -400,11 +401,11 @@ def _write_best(path: Path, base: dict, case: str, design: dict, points: list[di
         d["label"] = _label(p)
         for k, v in p.items():
             sec, name, _ = split_key(k, k)
-            d.setdefault(sec, {})[name] = v
+            set_in(d.setdefault(sec, {}), name, v)
         for k, v in design.items():  # the design wins over the case's own values
             sec, name, _ = split_key(k, k)
-            if name in d.get(sec, {}):
-                d[sec][name] = v
+            if has_in(d.get(sec, {}), name):
+                set_in(d[sec], name, v)
         cases.append(d)
     doc["cases"] = cases
     parse_scenario(doc, str(path))  # it must be a valid scenario
