@@ -346,3 +346,24 @@ def test_cli_controller_without_emitter_exit_2(tmp_path, capsys, monkeypatch):
     assert err.startswith("tvsmc: error: codegen: controller = Unknown (compiled model tuple) has no C emitter: "
                           "codegen writes C for the controllers 'gsmc', ") and len(err.splitlines()) == 1
     assert not (tmp_path / "c").exists()
+
+
+def test_laws_without_emitter_are_refused_by_name():
+    """Every registered law codegen has no emitter for (this round's time laws and Gao's reaching law) is refused,
+    naming its registered name, class and compiled model."""
+    from tvsmc import TwoLinkArm
+    from tvsmc._registry import components
+    from tvsmc.codegen import supported
+
+    with_c = set(supported()["controllers"])
+    assert with_c == {"gsmc", "smc", "terminal", "nonsingular_terminal", "fast_terminal", "super_twisting",
+                      "computed_torque", "pd_gravity"}
+    others = {name: cls for name, cls in components("controller").items() if name not in with_c}
+    assert others  # the package has laws without C (if none is left, this test has nothing to check)
+    arm = TwoLinkArm(payload=0.2)
+    for name, cls in others.items():
+        ctl = cls(arm)
+        pattern = (rf"^controller = '{name}' \({cls.__name__}\) \(compiled model {type(ctl.compiled()).__name__}\) "
+                   r"has no C emitter: codegen writes C for the controllers 'gsmc', ")
+        with pytest.raises(ValueError, match=pattern):
+            generate(ctl)
