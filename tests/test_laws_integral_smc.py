@@ -52,3 +52,15 @@ def test_bad_input_names_the_field(field, value):
 def test_bad_P_names_the_parameter():
     with pytest.raises(ValueError, match=r"IntegralSMC: P names unknown parameter"):
         IntegralSMC(ARM, P={"payload.m": 1.0})
+
+
+def test_no_reaching_phase_from_a_moving_start():
+    """s(0) = 0 also when e'(0) != 0 (z(0) = e'(0)), and the error follows the nominal closed form."""
+    qd0 = np.array([1.0, -0.8])
+    ctl = IntegralSMC(ARM, eta=5.0, phi=0.05)
+    res = run(ARM, ctl, step(Q0, 0.5), T=0.5, Ts=1e-4, qd0=qd0)
+    assert np.all(res.s[0] == 0.0)
+    e0, de0 = -0.5, qd0
+    t = res.t[:, None]
+    nominal = (e0 + (de0 + 10.0 * e0) * t) * np.exp(-10.0 * t)
+    assert np.abs(res.e - nominal).max() <= 2e-3
