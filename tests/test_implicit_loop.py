@@ -122,3 +122,10 @@ def test_state_size_of_implicit_smc_matches_the_compiled_one():
     z = np.zeros(2)
     assert ctl.state_size == 1 and ctl.init(0.0, Q0, z, (Q0, z, z)).shape == (1,)
     assert _law("smc", "explicit").init(0.0, Q0, z, (Q0, z, z)).shape == (0,)
+
+
+def test_codegen_refuses_the_implicit_law():
+    from tvsmc.codegen.generate import generate
+
+    with pytest.raises(ValueError, match="controller.discretisation = 'implicit' is not supported by codegen"):
+        generate(_law("tvsmc", "implicit"))
