@@ -12,8 +12,8 @@ import pytest
 from tvsmc import scenarios, simulate
 from tvsmc.cli import main
 from tvsmc.experiment_config import parse_scenario
-from tvsmc.reproduce import (JSON_JOINT_KEYS, CaseOutcome, check_claims, reproduce, run_scenario, summary,
-                             write_scenario)
+from tvsmc.outcomes import JSON_JOINT_KEYS
+from tvsmc.reproduce import CaseOutcome, check_claims, reproduce, run_scenario, summary, write_scenario
 
 SHORT_T = 0.25  # s: horizon that keeps the figure/table tests fast
 
@@ -141,13 +141,30 @@ def test_report_lists_each_claim_and_embeds_figures(written):
     assert json.loads((out / "summary.json").read_text()) == summary(outcomes)
 
 
+#: Each case's forcing function as the built-in scenario files give it (fig1: ``[ideal] forcing``;
+#: step: each case's ``controller.forcing``; tn: ``[controller] forcing``), by scenario and label.
+FORCING = {
+    "fig1": {"tn = 0.2 s": "time_varying", "tn = 0.4 s": "time_varying", "tn = 0.6 s": "time_varying"},
+    "step": {"REA-GSMC": "exponential", "TVSMC": "time_varying"},
+    "tn": {"tn = 0.2 s": "time_varying", "tn = 0.4 s": "time_varying", "tn = 0.6 s": "time_varying"},
+}
+
+
 def _check_schema(data):
     assert set(data) == {"scenarios"}
     for s in data["scenarios"]:
         assert set(s) == {"name", "cases", "claims"}
+        assert [(c["label"], c["forcing"]) for c in s["cases"]] == list(FORCING[s["name"]].items()), s["name"]
         for c in s["cases"]:
-            assert set(c) == {"label", "forcing", "tf", "tn", "payload", "joints"}
-            assert c["forcing"] in ("none", "exponential", "time_varying")
+            assert set(c) == {"label", "law", "forcing", "tf", "tn", "payload", "joints"}
+            # law and forcing are the file's own keys of that case (two names, two meanings)
+            case = scenarios.load(s["name"]).case(c["label"])
+            if case.experiment is None:
+                assert (c["law"], c["forcing"]) == ("ideal", case.settings["ideal"]["forcing"])
+            else:
+                ctl = case.settings["controller"]
+                assert c["law"] == ctl["type"]
+                assert c["forcing"] == (ctl["forcing"] if ctl["type"] == "gsmc" else None)
             assert len(c["joints"]) == (1 if s["name"] == "fig1" else 2)
             for j in c["joints"]:
                 assert set(j) == set(JSON_JOINT_KEYS)
@@ -191,7 +208,7 @@ def _case(label, **joint):
     base = dict.fromkeys(("iae", "itae", "settling_time", "approach_time", "peak_torque", "final_error",
                           "chattering", "sigma0", "max_sigma", "final_sigma"), 1.0)
     base.update(joint)
-    return CaseOutcome(label, "time_varying", 0.8, 0.4, 0.2, "ok", (base, base), {})
+    return CaseOutcome(label, "gsmc", "time_varying", 0.8, 0.4, 0.2, "ok", (base, base), {})
 
 
 @pytest.mark.parametrize("claim,cases,expected", [
@@ -226,8 +243,9 @@ def test_unfinished_case_fails_its_claims():
 
 
 def test_diverging_case_is_reported_not_fatal(tmp_path):
-    scn = parse_scenario({"name": "t", "simulation": {"T": 0.2, "state_bound": 1.0}, "metrics": {"T": 0.2},
-                          "cases": [{"label": "a"}]})
+    # the start (|q1(0)| = pi/2) lies within the bound; the step to q1 = -pi/2 + 1, q2 = 1 crosses it
+    scn = parse_scenario({"name": "t", "simulation": {"T": 0.2, "state_bound": 1.6}, "metrics": {"T": 0.2},
+                          "reference": {"delta": [1.0, 3.0]}, "cases": [{"label": "a"}]})
     o = run_scenario(scn)
     assert o.cases[0].status.startswith("state bound exceeded")
     paths = write_scenario(o, tmp_path)

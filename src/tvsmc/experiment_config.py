@@ -51,7 +51,7 @@ from .sim import Experiment, SimulationConfig
 from .trajectories import CircleReference, StepReference
 
 __all__ = ["SCHEMA", "CLAIM_SCHEMA", "Key", "CaseSpec", "ClaimSpec", "Scenario", "parse_scenario", "load_scenario",
-           "read_scenario_file", "schema_markdown"]
+           "read_scenario_file", "resolve_relative_paths", "PATH_KEYS", "schema_markdown"]
 
 _Err = SchemaError
 _bad = bad
@@ -257,7 +257,8 @@ def _build_hardware(kp, hw: dict, plant, joints, model=None) -> Hardware:
             cls, kwargs = standard, dict(base[role])
         keys = component_keys(cls)
         given = {f: (joints.sized(kp("hardware", k), hw[k]) if flat_keys[k].kind == "joint" else hw[k])
-                 for k, (r, f) in FLAT_KEYS.items() if r == role and k in hw}
+                 for k, (r, f) in FLAT_KEYS.items()
+                 if r == role and k in hw and hw[k] is not flat_keys[k].default}   # a filled default: the arm's
         if table is not None:
             path = kp("hardware", role) + "."
             given.update({k: (joints.sized(path + k, v) if keys[k].kind == "joint" else v)
@@ -279,10 +280,17 @@ def _build_closed_loop(kp, s: dict, raw_ctl_keys: set, base_dir: Path | None = N
                                                           joints("simulation", "q0", 0.0),
                                                           joints("simulation", "qd0", 0.0), sim["state_bound"], 1,
                                                           integrator))
+    if sim.get("record_every", 1) > max(1, round(cfg.T / cfg.Ts)):
+        raise _bad(kp("simulation", "record_every"), sim["record_every"], f"be <= the run's {round(cfg.T / cfg.Ts)} "
+                   "control periods (simulation.T / simulation.Ts): else the figures show only t = 0")
     if s["metrics"]["T"] > cfg.T + 1e-12:
         raise _bad(kp("metrics", "T"), s["metrics"]["T"], f"be <= simulation.T = {cfg.T:g} [s]")
     model = _wrap(kp("controller", "model_payload"), lambda: plant.with_payload(ctl["model_payload"]))
     controller = _build_controller(kp, ctl, raw_ctl_keys, model, joints)
+    promise = getattr(controller, "promise", None)  # a law whose settling time is a design parameter (issue 16)
+    if promise is not None and promise[1] > cfg.T + 1e-12:
+        raise _bad(kp("controller", promise[0]), _scalar_or_list(getattr(controller, promise[0], promise[1])),
+                   f"be <= simulation.T = {cfg.T:g} [s]: the promised settling time must fall within the run")
     q0 = cfg.q0
     if ref["type"] == "step":
         q_d = q0 + joints("reference", "delta") if ref.get("q_d") is None else joints("reference", "q_d")
@@ -386,6 +394,9 @@ def _hardware_section(where: str, raw) -> dict:
         cls = lookup(role, ctype, where=f"{where}{role}.type")
         given = check_section(f"{where}{role}.", component_section(role, cls.registered_name), table, fill=False)
         out[role] = {**given, "type": cls.registered_name}
+    for k, key in flat_schema.items():   # the defaults of the standard components (a sweep varies them)
+        if k not in out and FLAT_KEYS[k][0] not in out:
+            out[k] = key.default
     return out
 
 
@@ -583,7 +594,28 @@ def read_scenario_file(path_or_text: str | Path, source: str | None = None) -> t
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{src}: invalid TOML: {exc}") from None
-    return data, src, base_dir
+    return (data if base_dir is None else resolve_relative_paths(data, base_dir)), src, base_dir
+
+
+#: Keys of a scenario that name files: (section, key). Relative ones resolve against the file's folder.
+PATH_KEYS = (("plant", "urdf"),)
+
+
+def resolve_relative_paths(doc: dict, base_dir: str | Path) -> dict:
+    """A copy of ``doc`` whose relative file paths (:data:`PATH_KEYS`, shared and in every case) are
+    absolute, resolved against ``base_dir``: the document then means the same from any folder and
+    in any process (a sweep's Dask workers, a tune's trials)."""
+    import copy
+
+    out = copy.deepcopy(doc)
+    base = Path(base_dir)
+    tables = [out] + [c for c in out.get("cases", []) if isinstance(c, dict)] if isinstance(out, dict) else []
+    for table in tables:
+        for sec, key in PATH_KEYS:
+            t = table.get(sec)
+            if isinstance(t, dict) and isinstance(t.get(key), str) and t[key] and not Path(t[key]).is_absolute():
+                t[key] = str(base / t[key])
+    return out
 
 
 def load_scenario(path_or_text: str | Path, source: str | None = None) -> Scenario:

@@ -21,7 +21,8 @@ from __future__ import annotations
 
 from importlib import resources
 
-__all__ = ["names", "studies", "title", "text", "load", "missing", "ORDER", "COMPARISONS", "RUNNERS"]
+__all__ = ["names", "studies", "every_name", "kind", "command", "title", "text", "load", "missing", "ORDER",
+           "COMPARISONS", "PROMISES", "RUNNERS"]
 
 #: Order of the paper's experiments (spec section 7); other built-ins follow alphabetically.
 ORDER = ("fig1", "step", "payload", "tf", "tn", "circle")
@@ -29,6 +30,8 @@ ORDER = ("fig1", "step", "payload", "tf", "tn", "circle")
 #: Built-in comparisons of control laws (``tvsmc reproduce compare``, :mod:`tvsmc.compare`): not
 #: scenarios of the paper, so not in :func:`names` (they tune gains before running).
 COMPARISONS = ("compare", "compare_ur5")
+#: Built-in equal-promised-time comparisons (``tvsmc reproduce compare_promise``, :mod:`tvsmc.promise`).
+PROMISES = ("compare_promise",)
 
 #: Built-in studies with a runner of their own (``tvsmc reproduce NAME``, in ``reproduce all``):
 #: name -> module with ``load_chattering``-style ``load``/``run``/``write`` (issue 15: chattering).
@@ -48,13 +51,39 @@ def _is_study(doc: dict) -> bool:
 
 def names() -> list[str]:
     """Names of the built-in scenarios (not the comparisons, not the studies), in the paper's order."""
-    found = {n for n, d in _all().items() if not _is_study(d)} - set(COMPARISONS) - set(RUNNERS)
+    found = {n for n, d in _all().items() if not _is_study(d)} - set(COMPARISONS) - set(PROMISES) - set(RUNNERS)
     return [n for n in ORDER if n in found] + sorted(found - set(ORDER))
 
 
 def studies() -> list[str]:
     """Names of the built-in sweeps and tuning studies (``[sweep]`` or ``[tune]`` table), sorted."""
     return sorted(n for n, d in _all().items() if _is_study(d))
+
+
+def every_name() -> list[str]:
+    """Every built-in: the scenarios (:func:`names`), the comparisons, then the studies."""
+    return names() + list(RUNNERS) + list(COMPARISONS) + list(PROMISES) + studies()
+
+
+def kind(name: str) -> str | None:
+    """``"scenario"``, ``"comparison"``, ``"promise"``, ``"sweep"`` or ``"tune"`` for a built-in; None if none."""
+    if name in COMPARISONS:
+        return "comparison"
+    if name in PROMISES:
+        return "promise"
+    if name in RUNNERS:
+        return "runner"
+    doc = _all().get(name)
+    if doc is None:
+        return None
+    return "sweep" if "sweep" in doc else "tune" if "tune" in doc else "scenario"
+
+
+def command(name: str) -> str | None:
+    """The ``tvsmc`` command that runs the built-in ``name`` (``reproduce``, ``compare``, ``sweep``, ``tune``)."""
+    return {"scenario": "reproduce", "comparison": "compare", "promise": "reproduce", "runner": "reproduce",
+            "sweep": "sweep",
+            "tune": "tune"}.get(kind(name))
 
 
 def missing(name: str) -> str | None:
@@ -98,9 +127,8 @@ def text(name: str) -> str:
     ValueError
         If there is no built-in of that name (the message lists them).
     """
-    known = names() + studies()
-    if name not in known and name not in COMPARISONS and name not in RUNNERS:
-        raise ValueError(f"scenario {name!r} is not a built-in; available: {', '.join(known)}")
+    if not isinstance(name, str) or kind(name) is None:
+        raise ValueError(f"scenario {name!r} is not a built-in; available: {', '.join(every_name())}")
     return resources.files(__name__).joinpath(f"{name}.toml").read_text(encoding="utf-8")
 
 
@@ -110,6 +138,11 @@ def load(name: str):
 
     from ..experiment_config import load_scenario
 
-    if name in studies():
-        raise ValueError(f"scenario {name!r} is a study: run it with tvsmc sweep {name} or tvsmc tune {name}")
+    k = kind(name) if isinstance(name, str) else None
+    if k in ("sweep", "tune"):
+        raise ValueError(f"scenario {name!r} is a {'sweep' if k == 'sweep' else 'tuning study'}: run it with "
+                         f"tvsmc {k} {name} --out DIR")
+    if k == "comparison":
+        raise ValueError(f"scenario {name!r} is a comparison of control laws: run it with tvsmc compare {name} "
+                         "(or tvsmc reproduce " + name + ")")
     return dataclasses.replace(load_scenario(text(name), source=f"{name}.toml"), builtin=True)

@@ -10,7 +10,8 @@ DAC) of the same run:
 * ``peak_command`` = max_k |u_cmd_k|  [N m];
 * ``limit_ratio``  = peak_command / torque_limit (NaN without limits): <= 1 means the
   motors were never asked for more than they can give;
-* ``time_at_limit`` = Ts * #{k : |u_cmd_k| > torque_limit}  [s], the time spent saturated.
+* ``time_at_limit``: the time the command spends at or beyond the torque limit [s]
+  (:func:`tvsmc.compare.metrics.time_at_limit`, the one definition).
 
 (The applied torque is clipped to the limit, so its peak, ``peak_torque``, can never show a
 design that needs more.)
@@ -24,6 +25,7 @@ import time
 
 import numpy as np
 
+from ..compare.metrics import time_at_limit
 from ..experiment_config import parse_scenario
 from ..sim import simulate_batch
 from .spec import METRICS, apply_overrides
@@ -36,8 +38,9 @@ def metric_columns(n_joints: int) -> list[str]:
     return [f"{m}_{j + 1}" for m in METRICS for j in range(n_joints)]
 
 
-def _limits(settings: dict, n: int) -> np.ndarray:
-    lim = settings.get("hardware", {}).get("torque_limit")
+def _limits(hardware, n: int) -> np.ndarray:
+    """The run's torque limits (n,) [N m], inf without limits (from the built hardware)."""
+    lim = hardware.torque_limit
     if lim is None:
         return np.full(n, np.inf)
     return np.broadcast_to(np.asarray(lim, dtype=float), (n,))
@@ -62,11 +65,11 @@ def run_one(doc: dict, source: str, case: str, overrides: dict, n_joints: int, d
         mets = {k: np.asarray(v, dtype=float) for k, v in br.metrics.items()}
         u_cmd = np.abs(br.result.u_cmd)
         n = u_cmd.shape[1]
-        lim = _limits(cs.settings, n)
+        lim = _limits(cs.experiment.hardware, n)
         peak = u_cmd.max(axis=0)
         mets["peak_command"] = peak
         mets["limit_ratio"] = np.where(np.isfinite(lim), peak / lim, np.nan)
-        mets["time_at_limit"] = (u_cmd > lim).sum(axis=0) * cs.settings["simulation"]["Ts"]
+        mets["time_at_limit"] = time_at_limit(br.result.t, br.result.u_cmd, np.where(np.isfinite(lim), lim, np.inf))
     status = str(br.status)
     out = (status, mets, time.perf_counter() - t0)
     return out + (str(getattr(br, "message", status)),) if detail else out
