@@ -76,3 +76,15 @@ def test_bad_gains_name_the_field():
             GaoReachingLaw(ARM, **{name: 0.0})
     with pytest.raises(ValueError, match="GaoReachingLaw: model is required"):
         GaoReachingLaw(None)
+
+
+def test_each_step_follows_the_reaching_law():
+    # Gao et al. (9): s(k+1) - s(k) = -q T s(k) - eps T sgn(s(k)); with the exact model the loop
+    # follows it up to the zero-order hold's O(T^2) at every step, the reaching phase included
+    q, eps, Ts = 20.0, 5.0, 1e-3
+    res = simulate(Experiment(ARM, GaoReachingLaw(ARM, lam=10.0, q=q, eps=eps), STEP, Hardware.ideal(2),
+                              SimulationConfig(T=0.5, Ts=Ts, q0=Q0)))
+    s = res.s
+    resid = (s[1:] - s[:-1]) + Ts * (q * s[:-1] + eps * np.sign(s[:-1]))
+    assert np.abs(resid).max() < 5e-3, np.abs(resid).max()       # measured about 1e-3 (O(T^2) constant ~ 1e3)
+    assert np.abs(s[1:] - s[:-1]).max() > 0.1                     # the reaching phase moves s by much more
