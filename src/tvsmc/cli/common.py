@@ -134,20 +134,13 @@ def load_document(command: str, config: str) -> tuple[dict, str]:
     import tomllib
 
     from .. import scenarios
+    from ..experiment_config import read_scenario_file
 
     where, builtin = config_source(command, config)
     if builtin:
         return tomllib.loads(scenarios.text(config)), f"{config}.toml"
-    try:
-        text = Path(where).read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{config}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
-    except OSError as exc:
-        raise ValueError(f"{config}: cannot read the file: {exc.strerror or exc}") from None
-    try:
-        return tomllib.loads(text), str(config)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{config}: invalid TOML: {exc}") from None
+    doc, src, _ = read_scenario_file(where)  # sweep and tune do not take the folder yet (see the note)
+    return doc, src
 
 
 def progress_bar(args, desc: str, unit: str, total: int | None = 0):

@@ -114,23 +114,17 @@ def load_for_simulate(command: str, config: str):
     A comparison file (a ``[compare]`` table) is refused: it is run by ``tvsmc compare``, which
     tunes its laws first (``simulate`` would run them untuned and check none of its claims).
     """
-    import tomllib
-    from pathlib import Path
-
     from .. import scenarios
-    from ..experiment_config import load_scenario
+    from ..experiment_config import parse_scenario, read_scenario_file
 
     where, builtin = config_source(command, config)
     if builtin:
         return scenarios.load(config)
-    try:
-        doc = tomllib.loads(Path(where).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-        doc = {}  # load_scenario names what is wrong with the file
-    if isinstance(doc.get("compare"), dict) or "compare" in doc:
+    doc, src, base_dir = read_scenario_file(where)  # the one reader: relative paths resolve against the file
+    if "compare" in doc:
         raise ValueError(f"{command}: {config} is a comparison file ([compare] table): run it with "
                          f"tvsmc compare {config}")
-    return load_scenario(where)
+    return parse_scenario(doc, src, base_dir)
 
 
 def cmd_simulate(args) -> int:
