@@ -336,7 +336,7 @@ def test_cli_unwritable_output(tmp_path, capsys, step_toml, where):
     out = blocker if where == "file" else blocker / "sub"
     assert main(["codegen", str(cfg), "--case", "TVSMC", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"tvsmc: error: codegen: out = '{out}' is invalid") and "Traceback" not in err
+    assert err.startswith(f"tvsmc: error: codegen: --out {out} ") and "Traceback" not in err  # checked first
     assert blocker.read_text() == "a file, not a folder"
 
 

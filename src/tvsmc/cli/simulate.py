@@ -115,16 +115,16 @@ def load_for_simulate(command: str, config: str):
     tunes its laws first (``simulate`` would run them untuned and check none of its claims).
     """
     from .. import scenarios
-    from ..experiment_config import parse_scenario, read_scenario_file
+    from ..experiment_config import load_scenario, read_scenario_file
 
     where, builtin = config_source(command, config)
     if builtin:
         return scenarios.load(config)
-    doc, src, base_dir = read_scenario_file(where)  # the one reader: relative paths resolve against the file
+    doc, _, _ = read_scenario_file(where)  # the one reader (its errors name the file)
     if "compare" in doc:
         raise ValueError(f"{command}: {config} is a comparison file ([compare] table): run it with "
                          f"tvsmc compare {config}")
-    return parse_scenario(doc, src, base_dir)
+    return load_scenario(where)
 
 
 def cmd_simulate(args) -> int:
