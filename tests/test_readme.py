@@ -3,7 +3,8 @@
 * ```python blocks run in a fresh interpreter each, in document order, in one scratch folder;
 * ```bash blocks: each ``tvsmc ...`` line runs in that folder through :func:`tvsmc.cli.main`
   (the function the ``tvsmc`` console script calls; ``tvsmc --version`` also goes through the
-  installed script), any other line through ``bash -c``; each must exit 0. The two install one-liners (``python3 -m venv ... && pip
+  installed script), any other line through ``bash -c``; each must exit 0, or with the status
+  its comment states (``# ... exit status 1 ...``). The two install one-liners (``python3 -m venv ... && pip
   install ...``) are skipped: they build a second virtual environment and install from the
   index, which is what CI itself does (``.ci/run``) before it runs this test;
 * the plain block with the one-line error is what ``tvsmc simulate`` prints for that file;
@@ -26,6 +27,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -72,7 +74,7 @@ def readme_run(tmp_path_factory):
         if lang == "python":
             proc = subprocess.run([sys.executable, "-c", body], cwd=work, capture_output=True, text=True,
                                   timeout=BUDGET_S)
-            log.append(("python", body.splitlines()[0], proc.returncode, proc.stderr))
+            log.append(("python", body, proc.returncode, proc.stderr))
         elif lang == "bash":
             for line in body.splitlines():
                 cmd = line.split(" #")[0].strip()
@@ -88,15 +90,60 @@ def readme_run(tmp_path_factory):
                     proc = subprocess.run(["bash", "-c", cmd], cwd=work, capture_output=True, text=True,
                                           timeout=BUDGET_S)
                     rc, err = proc.returncode, proc.stderr
-                log.append(("bash", cmd, rc, err))
+                # a line may state its exit status in its comment ("# ... exit status 1 ..."): it must
+                # be that one; every other line must exit 0
+                said = re.search(r"#.*\bexit status (\d+)", line)
+                expected = int(said[1]) if said else 0
+                log.append(("bash", cmd, 0 if rc == expected else (rc if rc != 0 else -1), err))
                 if cmd == "tvsmc reproduce all --out results":  # the later `simulate` replaces this report
                     shutil.copy(work / "results" / "report.html", work / "paper_report.html")
     return work, log
 
 
-def test_readme_has_the_blocks_it_should():
-    kinds = [lang for lang, _ in blocks(README.read_text(encoding="utf-8"))]
-    assert kinds.count("python") >= 3 and kinds.count("bash") >= 4
+def _fences(text: str) -> list[tuple[str, str]]:
+    """(language, body) of every fenced block by a line scan: a second reading of the README,
+    independent of the regular expression of :func:`blocks` that the run uses."""
+    out, lang, body = [], None, []
+    for line in text.splitlines(keepends=True):
+        if line.startswith("```"):
+            if lang is None:
+                lang, body = line[3:].strip(), []
+            else:
+                out.append((lang, "".join(body)))
+                lang = None
+        elif lang is not None:
+            body.append(line)
+    assert lang is None, "README.md has an unclosed code block"
+    return out
+
+
+def test_the_blocks_that_ran_are_the_readme_s(readme_run):
+    """What the run executed is the README's blocks, by content and in order: every python block's
+    whole text and every line of every bash block (the two install one-liners logged as skipped).
+    The blocks it does not run are the error example (test below) and the ``console`` block,
+    which shows placeholders and the sweep extra's commands."""
+    _, log = readme_run
+    fences = _fences(README.read_text(encoding="utf-8"))
+    assert [what for kind, what, *_ in log if kind == "python"] == [b for lang, b in fences if lang == "python"]
+    lines = [ln.split(" #")[0].strip() for lang, b in fences if lang == "bash" for ln in b.splitlines()]
+    assert [what for kind, what, *_ in log if kind in ("bash", "skip")] == [ln for ln in lines if ln]
+    # blocks in another shell or Python dialect would not run: only the console block is one
+    not_run = [lang for lang, b in fences if lang in ("", "sh", "shell", "console", "py", "python3", "pycon")
+               and not b.startswith("tvsmc: error:")]
+    assert not_run == ["console"]
+
+
+def test_claims_block_prints_the_scenario_s_claims(readme_run):
+    """The block that runs my.toml (the built-in step scenario, written by ``tvsmc scenarios
+    --write step my.toml``) prints PASS and the text of each claim of that scenario, in order."""
+    from tvsmc import scenarios
+
+    work, _ = readme_run
+    (body,) = [b for lang, b in _fences(README.read_text(encoding="utf-8")) if lang == "python" and "claims" in b]
+    proc = subprocess.run([sys.executable, "-c", body], cwd=work, capture_output=True, text=True, timeout=BUDGET_S)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    claims = scenarios.load("step").claims
+    assert claims and proc.stdout.splitlines() == [f"PASS {c.text}" for c in claims]
 
 
 def test_every_block_runs(readme_run):
@@ -108,9 +155,39 @@ def test_every_block_runs(readme_run):
     assert sum(kind == "skip" for kind, *_ in log) == 2  # exactly the two install one-liners
 
 
+def test_forcing_block_does_what_its_comments_say():
+    """The TimeVaryingForcing block, run as written, then its comments checked in the same
+    interpreter: e = 0 for t > tf (and |e(tf)| <= 1e-12), e(0) = e0 and f(0) = de0 + c e0 (the
+    paper's (C1)); fn.alpha is the alpha of e(tf) = 0, here found by numerical quadrature of
+    e(tf) = e0 exp(-c tf) + int_0^tf exp(-c (tf - t)) f(t) dt with f of (10), affine in alpha."""
+    (body,) = [b for lang, b in _fences(README.read_text(encoding="utf-8"))
+               if lang == "python" and "TimeVaryingForcing(" in b]
+    check = textwrap.dedent("""
+        import math
+        from scipy.integrate import quad
+        c, e0, de0, tf, tn = fn.c, fn.e0, fn.de0, fn.tf, fn.tn
+        assert np.all(e[t > tf] == 0.0) and abs(e[t == tf]).max() <= 1e-12, e[t >= tf][:3]
+        assert e[0] == e0 and abs(f[0] - (de0 + c * e0)) <= 1e-12
+        k, W = de0 + c * e0, math.pi / (tf - tn)
+        f0 = lambda s: k if s <= tn else k * (1 + math.cos(W * (s - tn))) / 2
+        f1 = lambda s: -math.sin(math.pi * s / (2 * tn)) if s <= tn else -(1 + math.cos(W * (s - tn))) / 2
+        opts = dict(points=[tn], epsabs=0.0, epsrel=1e-13, limit=200)
+        i0 = quad(lambda s: math.exp(-c * (tf - s)) * f0(s), 0.0, tf, **opts)[0]
+        i1 = quad(lambda s: math.exp(-c * (tf - s)) * f1(s), 0.0, tf, **opts)[0]
+        alpha = -(e0 * math.exp(-c * tf) + i0) / i1
+        assert abs(fn.alpha - alpha) <= 1e-9 * abs(alpha), (fn.alpha, alpha)
+        print("checked")
+    """)
+    proc = subprocess.run([sys.executable, "-c", body + check], capture_output=True, text=True, timeout=BUDGET_S)
+    assert proc.returncode == 0 and proc.stdout.splitlines() == ["checked"], proc.stderr[-2000:]
+
+
 def test_readme_outputs_exist(readme_run):
     work, _ = readme_run
-    assert (work / "fig1.png").stat().st_size > 10_000  # tvsmc design ... --plot fig1.png
+    from figure_checks import check_png
+
+    # tvsmc design ... --tn 0.2 0.4 0.6 --plot fig1.png: a real figure with its three curves drawn
+    check_png(work / "fig1.png", colours=("C0", "C1", "C2"))
     assert (work / "my.toml").exists()
     # simulate my.toml wrote my-results/my (renamed after its file); the paper's report in results/ is
     # still the paper's (issue 18: the README's sequence used to replace it)

@@ -225,3 +225,96 @@ def test_an_edited_plugin_never_runs_stale_machine_code(tmp_path):
     src = (mod / "scaled_pd.py").read_text()
     (mod / "scaled_pd.py").write_text(src.replace("GAIN = 1.0", "GAIN = 100.0"))
     assert run() == pytest.approx(100.0 * 2.0 * 0.5, rel=1e-12)  # the edit, not the cached x1
+
+
+# --------------------------------------------------------------------------- one loader
+_REL = """name = "rel"
+[simulation]
+T = 0.01
+[metrics]
+T = 0.01
+[plant]
+type = "urdf"
+urdf = "arms/arm.urdf"
+payload = 0.2
+[controller]
+P = { "payload.m" = 0.1 }
+[[cases]]
+label = "a"
+[sweep]
+[[sweep.params]]
+key = "controller.tf"
+values = [0.6, 0.8]
+"""
+
+
+def test_relative_urdf_resolves_against_the_file_for_every_command(tmp_path, monkeypatch):
+    """plant.urdf relative to the scenario's folder works in simulate, compare, sweep and tune run
+    from another folder (issue 14, item 6: only simulate resolved it before)."""
+    pytest.importorskip("pinocchio")
+    from tvsmc.cli.common import load_document
+    from tvsmc.compare import load_comparison
+    from tvsmc.experiment_config import load_scenario
+    from tvsmc.plants.urdf import TWO_LINK_URDF
+    from tvsmc.sweep.plan import make_plan
+    from tvsmc.sweep.runner import run_one
+
+    (tmp_path / "cfg" / "arms").mkdir(parents=True)
+    shutil.copy(TWO_LINK_URDF, tmp_path / "cfg" / "arms" / "arm.urdf")
+    cfg = tmp_path / "cfg" / "rel.toml"
+    cfg.write_text(_REL)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    rel = Path("..") / "cfg" / "rel.toml"
+    (tmp_path / "cfg" / "sim.toml").write_text(_REL.split("[sweep]")[0])
+    assert load_scenario(Path("..") / "cfg" / "sim.toml").cases[0].experiment.plant.n == 2   # simulate
+    cmp_text = _REL.split("[sweep]")[0] + '[compare]\ntarget = "a"\n'
+    (tmp_path / "cfg" / "cmp.toml").write_text(cmp_text)
+    scn, _ = load_comparison(Path("..") / "cfg" / "cmp.toml")                         # compare
+    assert scn.cases[0].experiment.plant.n == 2
+    for command in ("sweep", "tune"):                                                # sweep and tune read it so
+        doc, source = load_document(command, str(rel))
+        assert Path(doc["plant"]["urdf"]).is_absolute()
+    doc, source = load_document("sweep", str(rel))
+    plan = make_plan(doc, source)
+    run = plan.runs[0]
+    status, mets, _ = run_one(plan.doc, source, run.case, run.applied, plan.n_joints)
+    assert status == "ok" and np.all(np.isfinite(mets["iae"]))
+
+
+def test_cli_plugin_option_imports_the_users_module(tmp_path, monkeypatch, capsys):
+    from tvsmc.cli import main
+
+    monkeypatch.syspath_prepend(str(PLUGINS))
+    cfg = tmp_path / "p.toml"
+    cfg.write_text('name = "p"\n[simulation]\nT = 0.01\n[metrics]\nT = 0.01\n[controller]\ntype = "scaled_pd"\n'
+                   'Kp = 3.0\n[[cases]]\nlabel = "mine"\n')
+    assert main(["--plugin", "scaled_pd", "simulate", str(cfg), "--json"]) == 0
+    assert '"label": "mine"' in capsys.readouterr().out
+    assert main(["--plugin", "no_such_plugin_module", "simulate", str(cfg)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("tvsmc: error: --plugin no_such_plugin_module: cannot import it") and "\n" not in err
+
+
+def test_a_sweep_varies_a_key_of_a_component_table():
+    """`hardware.sensor.L` (a velocity estimator's gain) is a sweep key like any other (issue 15,
+    item 5): the plan sets it in the [hardware.sensor] table, each run builds that estimator."""
+    from tvsmc.sweep.plan import make_plan
+    from tvsmc.sweep.runner import run_one
+
+    doc = {"name": "sw", "simulation": {"T": 0.01}, "metrics": {"T": 0.01},
+           "hardware": {"sensor": {"type": "differentiator", "order": 2, "L": 2000.0}},
+           "cases": [{"label": "a"}],
+           "sweep": {"params": [{"key": "hardware.sensor.L", "values": [500.0, 8000.0]},
+                                {"key": "hardware.sensor.order", "values": [2, 3]}]}}
+    plan = make_plan(doc, "<dict>")
+    assert len(plan.runs) == 4 and len({r.key for r in plan.runs}) == 4
+    built = []
+    for run in plan.runs:
+        d = __import__("tvsmc.sweep.spec", fromlist=["apply_overrides"]).apply_overrides(plan.doc, run.applied)
+        sensor = parse_scenario(d).cases[0].experiment.hardware.sensor
+        built.append((float(np.asarray(sensor.L).flat[0]), sensor.order))
+    assert sorted(built) == [(500.0, 2), (500.0, 3), (8000.0, 2), (8000.0, 3)]
+    status, mets, _ = run_one(plan.doc, "<dict>", plan.runs[0].case, plan.runs[0].applied, plan.n_joints)
+    assert status == "ok" and np.all(np.isfinite(mets["iae"]))

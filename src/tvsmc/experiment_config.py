@@ -51,7 +51,7 @@ from .sim import Experiment, SimulationConfig
 from .trajectories import CircleReference, StepReference
 
 __all__ = ["SCHEMA", "CLAIM_SCHEMA", "Key", "CaseSpec", "ClaimSpec", "Scenario", "parse_scenario", "load_scenario",
-           "read_scenario_file", "schema_markdown"]
+           "read_scenario_file", "resolve_relative_paths", "PATH_KEYS", "schema_markdown"]
 
 _Err = SchemaError
 _bad = bad
@@ -243,7 +243,7 @@ def _paper_base(plant) -> dict:
             "disturbance": {}}
 
 
-def _build_hardware(kp, hw: dict, plant, joints) -> Hardware:
+def _build_hardware(kp, hw: dict, plant, joints, model=None) -> Hardware:
     base = _paper_base(plant)
     flat_keys = hardware_flat_keys()
     parts = {}
@@ -264,6 +264,8 @@ def _build_hardware(kp, hw: dict, plant, joints) -> Hardware:
             given.update({k: (joints.sized(path + k, v) if keys[k].kind == "joint" else v)
                           for k, v in table.items() if k != "type"})
         kwargs.update(given)
+        if model is not None and "model" in {f.name for f in dataclasses.fields(cls)} and "model" not in keys:
+            kwargs["model"] = model     # context field (e.g. a model-based observer): the controller's model
         parts[role] = _wrap(kp("hardware", role) if table is not None else kp("hardware"), lambda: cls(**kwargs))
     return _wrap(kp("hardware"), lambda: Hardware(**parts))
 
@@ -285,6 +287,10 @@ def _build_closed_loop(kp, s: dict, raw_ctl_keys: set, base_dir: Path | None = N
         raise _bad(kp("metrics", "T"), s["metrics"]["T"], f"be <= simulation.T = {cfg.T:g} [s]")
     model = _wrap(kp("controller", "model_payload"), lambda: plant.with_payload(ctl["model_payload"]))
     controller = _build_controller(kp, ctl, raw_ctl_keys, model, joints)
+    promise = getattr(controller, "promise", None)  # a law whose settling time is a design parameter (issue 16)
+    if promise is not None and promise[1] > cfg.T + 1e-12:
+        raise _bad(kp("controller", promise[0]), _scalar_or_list(getattr(controller, promise[0], promise[1])),
+                   f"be <= simulation.T = {cfg.T:g} [s]: the promised settling time must fall within the run")
     q0 = cfg.q0
     if ref["type"] == "step":
         q_d = q0 + joints("reference", "delta") if ref.get("q_d") is None else joints("reference", "q_d")
@@ -297,7 +303,7 @@ def _build_closed_loop(kp, s: dict, raw_ctl_keys: set, base_dir: Path | None = N
         reference = _wrap(kp("reference"), lambda: CircleReference(
             plant.l1, plant.l2, tuple(ref["center"]), ref["radius"], ref["omega"], ref["elbow"], ref["t_blend"],
             tuple(np.broadcast_to(qs, (n,))), ref["workspace_margin"]))
-    hardware = _build_hardware(kp, s["hardware"], plant, joints)
+    hardware = _build_hardware(kp, s["hardware"], plant, joints, model)
     timed = ctl["type"] == "gsmc" and controller.forcing == "time_varying"
     forcing = controller.forcing if ctl["type"] == "gsmc" else None
     tf = _scalar_or_list(controller.tf) if timed else None
@@ -315,7 +321,7 @@ def _build_ideal(kp, s: dict):
         fn = _wrap(kp("ideal"), lambda: TimeVaryingForcing(d["c"], d["e0"], d["de0"], d["tf"], tn))
         return fn, d["tf"], tn
     if kind == "none" and d["de0"] + d["c"] * d["e0"] != 0.0:
-        raise _bad(kp("ideal", "forcing"), kind, "be 'exponential' or 'time_varying' here: conventional SMC has an "
+        raise _bad(kp("ideal", "forcing"), kind, "be 'exponential' or 'time_varying' here: unforced GSMC (f = 0) has an "
                    f"ideal sliding response only when s(0) = de0 + c e0 = 0 (here {d['de0'] + d['c'] * d['e0']:g})")
     cls = ExponentialForcing if kind == "exponential" else ZeroForcing
     return _wrap(kp("ideal"), lambda: cls(d["c"], d["e0"], d["de0"])), None, None
@@ -588,7 +594,28 @@ def read_scenario_file(path_or_text: str | Path, source: str | None = None) -> t
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{src}: invalid TOML: {exc}") from None
-    return data, src, base_dir
+    return (data if base_dir is None else resolve_relative_paths(data, base_dir)), src, base_dir
+
+
+#: Keys of a scenario that name files: (section, key). Relative ones resolve against the file's folder.
+PATH_KEYS = (("plant", "urdf"),)
+
+
+def resolve_relative_paths(doc: dict, base_dir: str | Path) -> dict:
+    """A copy of ``doc`` whose relative file paths (:data:`PATH_KEYS`, shared and in every case) are
+    absolute, resolved against ``base_dir``: the document then means the same from any folder and
+    in any process (a sweep's Dask workers, a tune's trials)."""
+    import copy
+
+    out = copy.deepcopy(doc)
+    base = Path(base_dir)
+    tables = [out] + [c for c in out.get("cases", []) if isinstance(c, dict)] if isinstance(out, dict) else []
+    for table in tables:
+        for sec, key in PATH_KEYS:
+            t = table.get(sec)
+            if isinstance(t, dict) and isinstance(t.get(key), str) and t[key] and not Path(t[key]).is_absolute():
+                t[key] = str(base / t[key])
+    return out
 
 
 def load_scenario(path_or_text: str | Path, source: str | None = None) -> Scenario:

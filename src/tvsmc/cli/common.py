@@ -139,8 +139,8 @@ def load_document(command: str, config: str) -> tuple[dict, str]:
     where, builtin = config_source(command, config)
     if builtin:
         return tomllib.loads(scenarios.text(config)), f"{config}.toml"
-    doc, src, _ = read_scenario_file(where)  # sweep and tune do not take the folder yet (see the note)
-    return doc, src
+    doc, _, _ = read_scenario_file(Path(where), str(config))   # the one reader: relative paths resolved
+    return doc, str(config)
 
 
 def progress_bar(args, desc: str, unit: str, total: int | None = 0):

@@ -10,6 +10,8 @@ from __future__ import annotations
 import sys
 
 from .compare import reproduce_builtin
+from .chattering import run_study
+from .promise import reproduce_builtin as reproduce_promise
 from .simulate import add_output_options, run_scenarios
 
 
@@ -47,7 +49,7 @@ def names(requested: list[str]) -> list[str]:
                              f"run it with tvsmc {kind} {n} --out DIR")
         if n not in known:
             raise ValueError(f"reproduce: scenario {n!r} is not a built-in; available: "
-                             f"{', '.join(known + list(scenarios.COMPARISONS))} (or 'all')")
+                             f"{', '.join(known + list(scenarios.RUNNERS) + list(scenarios.COMPARISONS) + list(scenarios.PROMISES))} (or 'all')")
         why = scenarios.missing(n)
         if why is not None:
             raise ValueError(f"reproduce: scenario {n!r} {why}")
@@ -59,10 +61,39 @@ def cmd_reproduce(args) -> int:
     from .simulate import out_dir
 
     out_dir(args)  # --out checked before anything runs
+    special = set(scenarios.COMPARISONS) | set(scenarios.PROMISES) | set(scenarios.RUNNERS)
     comparisons = list(dict.fromkeys(n for n in args.names if n in scenarios.COMPARISONS))  # tvsmc reproduce compare
-    rest = [n for n in args.names if n not in scenarios.COMPARISONS]
-    todo = names(rest) if rest or not comparisons else []  # every name checked before anything runs
-    codes = [reproduce_builtin(n, args) for n in comparisons]
-    if todo or not comparisons:
-        codes.append(run_scenarios([scenarios.load(n) for n in todo], args))
+    promises = list(dict.fromkeys(n for n in args.names if n in scenarios.PROMISES))  # ... compare_promise
+    studies = list(dict.fromkeys(n for n in args.names if n in scenarios.RUNNERS))  # ... chattering
+    rest = [n for n in args.names if n not in special]
+    every = not args.names or args.names == ["all"]
+    if every:
+        studies = list(scenarios.RUNNERS)   # 'all' includes the studies with their own runner
+    named = comparisons or promises or studies
+    todo = names(rest) if rest or every or not named else []  # every name checked before anything runs
+    parts = [(None, lambda: run_scenarios([scenarios.load(n) for n in todo], args))] if todo or every or not named \
+        else []
+    parts += [("comparisons", lambda n=n: reproduce_builtin(n, args)) for n in comparisons]
+    parts += [("promises", lambda n=n: reproduce_promise(n, args)) for n in promises]
+    parts += [("studies", lambda n=n: run_study(n, args)) for n in studies]
+    if not args.json or len(parts) == 1:
+        return max(run() for _, run in parts)
+    # --json: one JSON object on stdout, the scenarios' {"scenarios": [...]} with the other
+    # built-ins' objects under "comparisons", "promises" and "studies"
+    import contextlib
+    import io
+    import json
+
+    merged: dict = {"scenarios": []}
+    codes = []
+    for key, run in parts:
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            codes.append(run())
+        obj = json.loads(buf.getvalue())
+        if key is None:
+            merged["scenarios"] = obj["scenarios"]
+        else:
+            merged.setdefault(key, []).append(obj)
+    print(json.dumps(merged))
     return max(codes)

@@ -60,8 +60,9 @@ def cmd_scenarios(args) -> int:
         return 0
     every = scenarios.every_name()
     w = max(len(n) for n in every)
-    for head, group in (("scenarios (tvsmc reproduce NAME)", scenarios.names()),
+    for head, group in (("scenarios (tvsmc reproduce NAME)", scenarios.names() + list(scenarios.RUNNERS)),
                         ("comparisons (tvsmc compare NAME)", list(scenarios.COMPARISONS)),
+                        ("equal promised time (tvsmc reproduce NAME)", list(scenarios.PROMISES)),
                         ("studies (tvsmc sweep NAME / tvsmc tune NAME --out DIR)", scenarios.studies())):
         print(head)
         for name in group:

@@ -1,4 +1,7 @@
-"""Conventional SMC: no forcing function, f = 0."""
+"""Unforced GSMC: no forcing function, f = 0 (the paper's "conventional" sliding surface e' + c e = 0).
+
+Not to be confused with :class:`tvsmc.control.ConventionalSMC` (Slotine and Li), a law of its own.
+"""
 
 from __future__ import annotations
 
@@ -6,17 +9,19 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
+
+from .._jit import jit
 
 from .._validation import fmt
-from .base import ForcingFunction
+from .base import ForcingFunction, broadcast_eval
 
 __all__ = ["ZeroForcing", "zero_state"]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def zero_state(t, c, e0, de0):
-    """(f, f', e, e', e'') of conventional SMC on the sliding surface e' = -c e.
+    """(f, f', e, e', e'') of unforced GSMC (f = 0) on the sliding surface e' = -c e.
 
     Valid for the error only when s(0) = de0 + c e0 = 0.
     """
@@ -24,9 +29,11 @@ def zero_state(t, c, e0, de0):
     return 0.0, 0.0, e0 * ex, -c * e0 * ex, c * c * e0 * ex
 
 
-@vectorize(["float64(int64, float64, float64, float64, float64)"], cache=True)
-def _zero_ufunc(which, t, c, e0, de0):
-    return zero_state(t, c, e0, de0)[which]
+@jit
+def _zero_eval(which, t, c, e0, de0, out):
+    """out[i] = component ``which`` of :func:`zero_state` at element i (flat arrays)."""
+    for i in range(out.size):
+        out[i] = zero_state(t[i], c[i], e0[i], de0[i])[which]
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,8 +80,8 @@ class ZeroForcing(ForcingFunction):
         if which >= 2 and not np.all(self.on_surface):
             raise ValueError(
                 "ZeroForcing: the ideal sliding response exists only when s(0) = de0 + c e0 = 0, "
-                f"but s(0) = {fmt(self.k)}; conventional SMC first has a reaching phase "
+                f"but s(0) = {fmt(self.k)}; unforced GSMC first has a reaching phase "
                 "(sigma sigma' <= -eta |sigma|), so use ExponentialForcing or TimeVaryingForcing "
                 "for a motion that starts on the surface"
             )
-        return np.asarray(_zero_ufunc(which, t, self.c, self.e0, self.de0), dtype=float)
+        return broadcast_eval(_zero_eval, which, t, self.c, self.e0, self.de0)
