@@ -221,7 +221,7 @@ def test_scenarios_list_and_show(capsys):
     assert main(["scenarios"]) == 0
     out = capsys.readouterr().out
     listed = [line.split()[0] for line in out.strip().splitlines() if line.startswith("  ")]
-    assert listed == scenarios.names() + list(scenarios.COMPARISONS) + scenarios.studies()
+    assert listed == scenarios.every_name()  # each built-in once, grouped by the command that runs it
     assert main(["scenarios", "--show", "circle"]) == 0
     assert capsys.readouterr().out == scenarios.text("circle")
     assert main(["scenarios", "--show", "nope"]) == 2
