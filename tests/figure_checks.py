@@ -91,7 +91,8 @@ def check_comparison_figure(folder, name: str, spy: FigureSpy, data: dict, n_joi
     axes = np.array(fig.axes).reshape(3, n_joints)
     for j in range(n_joints):
         lines = data_lines(axes[0, j])
-        assert [ln.get_label() for ln in lines] == labels, j
+        # a law that cannot be tuned to the target keeps its label and says why: "CT (no gain settles ...)"
+        assert [ln.get_label().split(" (")[0] for ln in lines] == labels, j
         e0 = lines[0].get_ydata()[0]
         assert abs(e0) > 1e-3, (j, e0)
         for ln, law in zip(lines, data["laws"]):
