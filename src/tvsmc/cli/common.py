@@ -134,12 +134,11 @@ def load_document(command: str, config: str) -> tuple[dict, str]:
     import tomllib
 
     from .. import scenarios
+    from ..experiment_config import read_scenario_file
 
     where, builtin = config_source(command, config)
     if builtin:
         return tomllib.loads(scenarios.text(config)), f"{config}.toml"
-    from ..experiment_config import read_scenario_file
-
     doc, _, _ = read_scenario_file(Path(where), str(config))   # the one reader: relative paths resolved
     return doc, str(config)
 

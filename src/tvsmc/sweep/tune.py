@@ -47,8 +47,8 @@ from .._io import atomic_write_text
 from ..experiment_config import parse_scenario
 from .plan import definition_hash, make_plan
 from .runner import run_one
-from .spec import MetricBound, apply_overrides, base_document, get_in, has_in, merge_settings, parse_bound, set_in,
-                   split_key
+from .spec import (MetricBound, apply_overrides, base_document, get_in, has_in, merge_settings, parse_bound, set_in,
+                   split_key)
 from .toml_out import dumps
 
 __all__ = ["TuneSpec", "parse_tune", "run_tune"]
