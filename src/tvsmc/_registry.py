@@ -39,7 +39,7 @@ from typing import Any, Callable
 from ._jit import OVERLOAD, is_model, note_plugin
 
 __all__ = ["Key", "param", "register", "define_role", "lookup", "components", "component_keys", "role_of",
-           "external_sources", "ROLES", "ENTRY_POINT_GROUP"]
+           "external_sources", "config_hooks", "ROLES", "ENTRY_POINT_GROUP"]
 
 #: Entry-point group through which an installed distribution offers components.
 ENTRY_POINT_GROUP = "tvsmc.components"
@@ -120,8 +120,17 @@ def param(default=MISSING, *, doc: str, unit: str = "", kind: str = "float", lo=
 
 
 def component_keys(cls) -> dict[str, Key]:
-    """The configuration keys of a component class, from its :func:`param` fields, in order."""
+    """The configuration keys of a component class: from its :func:`param` fields, in order, or
+    from the ``config`` hook it was registered with."""
+    hook = _CONFIG_HOOKS.get(cls)
+    if hook is not None:
+        return hook[0]()
     return {f.name: f.metadata["tvsmc"] for f in dataclasses.fields(cls) if "tvsmc" in f.metadata}
+
+
+def config_hooks(cls):
+    """(keys, build) of a component registered with ``config=``, or None (built from its fields)."""
+    return _CONFIG_HOOKS.get(cls)
 
 
 # --------------------------------------------------------------------------- roles
@@ -135,6 +144,7 @@ class _Role:
 
 #: role name -> its declaration (filled by the role's base module at import).
 ROLES: dict[str, _Role] = {}
+_CONFIG_HOOKS: dict = {}   # component class -> (keys, build) when its scenario keys are not its fields
 _COMPONENTS: dict[str, dict[str, type]] = {}
 
 
@@ -160,7 +170,7 @@ def _write_overload(stub, model_cls, impl) -> None:
     overload(stub, strict=False, **OVERLOAD)(typer)
 
 
-def register(role: str, name: str, *, model: type | None = None, **impls) -> Callable[[type], type]:
+def register(role: str, name: str, *, model: type | None = None, config=None, **impls) -> Callable[[type], type]:
     """Class decorator: register a component class under ``role`` and ``name``.
 
     Parameters
@@ -175,6 +185,10 @@ def register(role: str, name: str, *, model: type | None = None, **impls) -> Cal
         Python functions with the signature of the role's compiled function of that name,
         or an int for ``state_size``) becomes the numba overload for that model type; a
         function the role marks optional falls back to its default.
+    config : (keys, build), optional
+        For a component whose scenario keys are not its fields (a tree read from a URDF):
+        ``keys()`` gives its :class:`Key` s, ``build(values, base_dir=..., where=...)`` the
+        component from the validated table (:func:`config_hooks`).
     """
     if role not in ROLES:
         _import_role(role)
@@ -209,6 +223,8 @@ def register(role: str, name: str, *, model: type | None = None, **impls) -> Cal
             if src is None or _PACKAGE_DIR not in src.parents:
                 note_plugin(model, src)    # src None: defined where there is no file (a notebook, python -c)
         _COMPONENTS[role][name] = cls
+        if config is not None:
+            _CONFIG_HOOKS[cls] = config
         cls.registered_name = name
         cls.registered_role = role
         return cls

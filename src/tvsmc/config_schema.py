@@ -375,8 +375,7 @@ def schema_markdown() -> str:
             for name, cls in sorted(_builtin(components("plant")).items()):
                 out.append(f"### [plant] with type = \"{name}\"\n")
                 out.append(f"{_doc_line(cls)} (`{cls.__module__}.{cls.__name__}`)\n")
-                keys_of = getattr(cls, "config_keys", None)
-                out += _table("plant.", {"type": SCHEMA["plant"]["type"], **(keys_of() if keys_of else component_keys(cls))})
+                out += _table("plant.", {"type": SCHEMA["plant"]["type"], **component_keys(cls)})
             continue
         if sec == "controller":
             laws = _builtin(components("controller"))

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from ._registry import component_keys, lookup
+from ._registry import component_keys, config_hooks, lookup
 from .config_schema import (CASE_LABEL, CASE_OVERRIDES, CLAIM_COMMON, CLAIM_SCHEMA, HARDWARE_ROLES, REFERENCE_KEYS,
                             SCHEMA, SECTIONS, Key, SchemaError, bad, check_section, check_value, component_section,
                             controller_section, hardware_flat_keys, schema_markdown, show)
@@ -179,16 +179,16 @@ def _wrap(path: str, build):
 
 # --------------------------------------------------------------------------- builders
 def _plant_schema(cls) -> dict[str, Key]:
-    keys = cls.config_keys() if hasattr(cls, "config_keys") else component_keys(cls)
-    return {"type": SCHEMA["plant"]["type"], **keys}
+    return {"type": SCHEMA["plant"]["type"], **component_keys(cls)}
 
 
 def _build_plant(kp, s: dict, base_dir: Path | None):
     pl = s["plant"]
     cls = lookup("plant", pl["type"], where=kp("plant", "type"))
     values = {k: v for k, v in pl.items() if k != "type"}
-    if hasattr(cls, "from_config"):
-        return _wrap(kp("plant"), lambda: cls.from_config(values, base_dir=base_dir, where=kp("plant")))
+    hooks = config_hooks(cls)
+    if hooks is not None:
+        return _wrap(kp("plant"), lambda: hooks[1](values, base_dir=base_dir, where=kp("plant")))
     return _wrap(kp("plant"), lambda: cls(**values))
 
 

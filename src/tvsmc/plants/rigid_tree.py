@@ -25,13 +25,12 @@ from typing import NamedTuple
 import numpy as np
 
 from .._jit import jit
-from .._registry import register
 from .._params import params_eq, params_hash
 from .._validation import as_float_array, fmt
 from . import _tree_dynamics as td
 from .base import Manipulator, as_joint_array
 
-__all__ = ["RigidTree", "RigidTreeModel", "JOINT_TYPES", "PARAMETER_SUFFIXES"]
+__all__ = ["RigidTree", "RigidTreeModel", "KERNELS", "JOINT_TYPES", "PARAMETER_SUFFIXES"]
 
 #: Joint kinds of a tree; "continuous" is a revolute joint without position limits.
 JOINT_TYPES = ("revolute", "continuous", "prismatic")
@@ -248,26 +247,6 @@ class RigidTree(Manipulator):
         """p, shape (10 n + 10,): the bodies' parameters, then the payload's (module notes)."""
         return np.concatenate([self.body_parameters.ravel(), self.payload_parameters])
 
-    @classmethod
-    def config_keys(cls) -> dict:
-        """The keys of ``[plant] type = "urdf"`` (the tree itself comes from the file)."""
-        from .._registry import Key
-
-        return {"urdf": Key("str", None, "path of the URDF file (relative to the scenario file's folder)"),
-                "robot": Key("str", None, "a robot shipped by the example-robot-data package instead of a file "
-                             "(e.g. 'ur5', 'panda'); give urdf or robot"),
-                "payload_frame": Key("str", None, "frame of the URDF at which the point payload sits (default: "
-                                     "the last link of the chain)"),
-                "payload": Key("float", 0.0, "true point payload at payload_frame (the plant's; the model's is "
-                               "controller.model_payload)", "kg", lo=0)}
-
-    @classmethod
-    def from_config(cls, values: dict, *, base_dir=None, where: str = "plant") -> "RigidTree":
-        """The tree of a validated ``[plant]`` table (:meth:`config_keys`); see :func:`tvsmc.plants.urdf.from_config`."""
-        from .urdf import from_config
-
-        return from_config(values, base_dir=base_dir, where=where)
-
     def with_payload(self, payload: float, com=None, inertia=None) -> "RigidTree":
         """The same tree with payload mass ``payload`` [kg] (and optionally another centre/inertia)."""
         return dataclasses.replace(self, payload=payload,
@@ -469,5 +448,7 @@ def _regressor(model, data, q, qd, v, vd, H):
     td.tree_regressor(model, data, q, qd, v, vd, H)
 
 
-register("plant", "urdf", model=RigidTreeModel, make_data=_make_data, accel=_accel, mass=_mass, gravity=_gravity,
-         inverse_dynamics=_inverse_dynamics, regressor=_regressor)(RigidTree)
+#: The compiled interface of the tree (registered as the plant ``urdf`` by :mod:`tvsmc.plants.urdf`,
+#: which also reads its scenario keys).
+KERNELS = {"make_data": _make_data, "accel": _accel, "mass": _mass, "gravity": _gravity,
+           "inverse_dynamics": _inverse_dynamics, "regressor": _regressor}

@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .rigid_tree import RigidTree
+from .._registry import Key, register
+from .rigid_tree import KERNELS, RigidTree, RigidTreeModel
 
 __all__ = ["from_urdf", "from_config", "robot_urdf", "TWO_LINK_URDF"]
 
@@ -272,3 +273,17 @@ def from_config(values: dict, *, base_dir=None, where: str = "plant") -> RigidTr
         return from_urdf(path, **kwargs)
     except ImportError:
         raise ValueError(f"{where}.type = 'urdf' needs Pinocchio: pip install \"tvsmc[urdf]\"") from None
+
+
+def config_keys() -> dict:
+    """The keys of ``[plant] type = "urdf"`` (the tree itself comes from the file)."""
+    return {"urdf": Key("str", None, "path of the URDF file (relative to the scenario file's folder)"),
+            "robot": Key("str", None, "a robot shipped by the example-robot-data package instead of a file "
+                         "(e.g. 'ur5', 'panda'); give urdf or robot"),
+            "payload_frame": Key("str", None, "frame of the URDF at which the point payload sits (default: the "
+                                 "last link of the chain)"),
+            "payload": Key("float", 0.0, "true point payload at payload_frame (the plant's; the model's is "
+                           "controller.model_payload)", "kg", lo=0)}
+
+
+register("plant", "urdf", model=RigidTreeModel, config=(config_keys, from_config), **KERNELS)(RigidTree)
