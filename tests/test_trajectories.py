@@ -163,7 +163,7 @@ def test_q1_continuous_across_branch_cut_and_when_circle_encloses_base():
 
 
 def test_q1_branch_nearest_q_start():
-    ref = CircleReference(L1, L2, center=(-0.1, 0.0), q_start=(-np.pi / 2 + 4 * np.pi, 0.0))
+    ref = CircleReference(L1, L2, center=(-0.1, 0.0), q_start=(-np.pi / 2 + 4 * np.pi, 0.0), t_blend=1.0)
     q_tb = ref.evaluate(ref.t_blend)[0]
     assert abs(q_tb[0] - ref.q_start[0]) <= np.pi
     assert np.max(np.abs(two_link_fk(q_tb, L1, L2) - circle_xy(ref, ref.t_blend))) < 1e-12
@@ -259,7 +259,8 @@ def test_contour_error_and_frozen():
         ref.contour_error(np.zeros((3, 3)))
     with pytest.raises(dataclasses.FrozenInstanceError):
         ref.radius = 0.1
-    assert ref == CircleReference(L1, L2) and hash(ref) == hash(CircleReference(L1, L2))
+    assert ref == CircleReference(L1, L2, t_blend=1.0) and hash(ref) == hash(CircleReference(L1, L2, t_blend=1.0))
+    assert ref != CircleReference(L1, L2)   # the default is t_blend = 0
 
 
 # ---------------------------------------------------------------- shapes, batching, sampling
