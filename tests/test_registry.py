@@ -33,8 +33,8 @@ PLUGINS = Path(__file__).resolve().parent / "plugins"
 T = 0.01
 
 
-def _doc(**sections) -> dict:
-    return {"name": "x", "simulation": {"T": T}, "metrics": {"T": T}, **sections, "cases": [{"label": "a"}]}
+def _doc(horizon: float = T, **sections) -> dict:
+    return {"name": "x", "simulation": {"T": horizon}, "metrics": {"T": horizon}, **sections, "cases": [{"label": "a"}]}
 
 
 # the keys a law needs where its class has no default (they scale with the arm)
@@ -44,7 +44,8 @@ REQUIRED = {}
 @pytest.mark.parametrize("ctype", sorted(components("controller")))
 def test_a_controller_table_with_only_its_type_builds_the_class_defaults(ctype):
     cls = components("controller")[ctype]
-    ctl = parse_scenario(_doc(controller={"type": ctype, **REQUIRED.get(ctype, {})})).cases[0].experiment.controller
+    # a 1 s horizon: the laws with a promised time check it lies within the run (nothing is simulated)
+    ctl = parse_scenario(_doc(1.0, controller={"type": ctype, **REQUIRED.get(ctype, {})})).cases[0].experiment.controller
     expected = cls(model=TwoLinkArm(payload=0.2), **REQUIRED.get(ctype, {}))
     assert type(ctl) is cls
     assert params_eq(ctl, expected), (ctl.to_dict(), expected.to_dict())
@@ -54,7 +55,7 @@ def test_a_controller_table_with_only_its_type_builds_the_class_defaults(ctype):
             val = float(key.default) * 1.25 if key.hi is None or float(key.default) * 1.25 < key.hi else \
                 (float(key.default) + key.lo) / 2
             try:
-                other = parse_scenario(_doc(controller={"type": ctype, name: val, **REQUIRED.get(ctype, {})}))
+                other = parse_scenario(_doc(1.0, controller={"type": ctype, name: val, **REQUIRED.get(ctype, {})}))
             except ValueError:
                 continue  # a combination the law rejects (e.g. lam2 >= lam1): its own rule
             assert not params_eq(other.cases[0].experiment.controller, expected), name
