@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from scipy.integrate import quad, solve_ivp
 
@@ -106,6 +106,7 @@ def test_for_settling_time_rejects_bad_T():
 
 
 @given(e=st.floats(-0.999e-3, 0.999e-3), ed=st.floats(-2.0, 2.0), q2=st.floats(-1.0, 1.0))
+@example(e=4.5494031683491465e-19, ed=0.0, q2=0.0)    # found by CI: e far below q's rounding
 def test_step_inside_the_continuation_matches_zuos_surface(e, ed, q2):
     """|e| < eps: (2)-(4) written here in NumPy, with the arm's own M, C, g (Python model) for (5)."""
     ctl = FixedTimeSMC(ARM)                              # eps = 1e-3, a1 = 0.5, b1 = 1.5, gains 10
@@ -113,13 +114,16 @@ def test_step_inside_the_continuation_matches_zuos_surface(e, ed, q2):
     l1, l2 = (2 - a1) * eps ** (a1 - 1), (a1 - 1) * eps ** (a1 - 2)
     q = np.array([-math.pi / 2 + 0.3, q2])
     q_d = q - e
+    # the error the law is given is q - q_d in floating point, per joint: not e itself when e is far
+    # below q's rounding (e.g. 4.5e-19 next to q = -1.27), and sig(s, 1/2) magnifies the difference
+    e = q - q_d
     qd = np.array([ed, ed])
     z = np.zeros(2)
     sig = lambda x, r: np.sign(x) * np.abs(x) ** r  # noqa: E731
-    phi = 10 * (l1 * e + l2 * e * abs(e)) + 10 * sig(e, 1.5)
-    dphi = 10 * (l1 + 2 * l2 * abs(e)) + 10 * 1.5 * abs(e) ** 0.5
+    phi = 10 * (l1 * e + l2 * e * np.abs(e)) + 10 * sig(e, 1.5)
+    dphi = 10 * (l1 + 2 * l2 * np.abs(e)) + 10 * 1.5 * np.abs(e) ** 0.5
     s = ed + phi
-    a = np.full(2, -dphi * ed - 10 * sig(s, 0.5) - 10 * sig(s, 1.5))
+    a = -dphi * ed - 10 * sig(s, 0.5) - 10 * sig(s, 1.5)
     want = ARM.inertia(q) @ a + ARM.coriolis(q, qd) @ qd + ARM.gravload(q)
     u, _, diag = ctl.step(0.0, q, qd, (q_d, z, z), ctl.init(0.0, q, qd, (q_d, z, z)))
     np.testing.assert_allclose(diag[0], s, rtol=1e-12, atol=1e-12)

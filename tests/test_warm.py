@@ -30,9 +30,16 @@ def test_distinct_combinations_of_the_builtins():
     # step: REA-GSMC and TVSMC are one law type (the forcing is data): one combination
     todo, skipped = jobs(["step"])
     assert [(n, i) for n, i, _ in todo] == [("step", 0)] and skipped == []
-    # compare: nine laws, the two GSMC cases share a type: eight combinations, one per law type
+    # compare: one case per law, and the two GSMC cases (TVSMC, REA-GSMC) share a type (the forcing
+    # is data): one combination per law type, counted here from the scenario file's own cases
+    import tomllib
+    from importlib.resources import files
+    doc = tomllib.loads(files("tvsmc.scenarios").joinpath("compare.toml").read_text())
+    laws = [case["controller"]["type"] for case in doc["cases"]]
+    assert laws.count("gsmc") == 2
     todo, _ = jobs(["compare"])
-    assert len(todo) == 8 and len({label for _, _, label in todo}) == 8
+    assert len(todo) == len(set(laws)) == len(laws) - 1
+    assert len({label for _, _, label in todo}) == len(todo)
 
 
 def test_warm_then_a_new_process_compiles_nothing(tmp_path):
