@@ -119,7 +119,29 @@ def _load() -> None:
     register_law(STModel, "super_twisting", c_laws.st_c)
     register_law(CTModel, "computed_torque", c_laws.ct_c)
     register_law(PDGModel, "pd_gravity", c_laws.pdg_c)
+    _load_new_laws()
     register_plant(TwoLinkModel, "TwoLinkArm",
                    lambda model, arm, P: two_link_c(model, tuple(arm.parameter_names), P))
     register_plant(RigidTreeModel, "RigidTree", rigid_tree_c)
     _LOADED.append(True)
+
+
+def _load_new_laws() -> None:
+    """The emitters of the time laws (codegen/c_timelaws.py) and the adaptive/integral laws and Gao's
+    (codegen/c_adaptive.py)."""
+    from ..control.adaptive_super_twisting import ASTModel
+    from ..control.fixed_time import FixedTimeModel
+    from ..control.gao import GaoModel
+    from ..control.integral_smc import ISMCModel
+    from ..control.predefined_time import PredefinedTimeModel
+    from ..control.prescribed_time import PrescribedTimeModel
+    from ..control.slotine_li import SlotineLiModel
+    from . import c_adaptive, c_timelaws
+
+    register_law(FixedTimeModel, "fixed_time", c_timelaws.fixed_time_c)
+    register_law(PredefinedTimeModel, "predefined_time", c_timelaws.predefined_time_c)
+    register_law(PrescribedTimeModel, "prescribed_time", c_timelaws.prescribed_time_c)
+    register_law(ASTModel, "adaptive_super_twisting", c_adaptive.adaptive_super_twisting_c)
+    register_law(ISMCModel, "integral_smc", c_adaptive.integral_smc_c)
+    register_law(SlotineLiModel, "slotine_li", c_adaptive.slotine_li_c)
+    register_law(GaoModel, "gao", c_adaptive.gao_c)

@@ -1,0 +1,185 @@
+"""The laws of the time-laws and remedies round in generated C, on the two-link arm and on the UR5.
+
+Laws: fixed-time (FxTSMC), predefined-time (PdTSMC), prescribed-time (PTC), adaptive
+super-twisting (ASTA), integral SMC (ISMC), Slotine-Li adaptive (SL-A) -- the cases of the
+built-in ``compare`` / ``compare_ur5`` scenarios -- and Gao's reaching law (not in those
+scenarios: its defaults, on the CT case's experiment). Verified as the first eight laws are
+(tests/test_codegen_laws.py, whose machinery this file reuses):
+
+* in the loop: the double C law is the controller of the compiled simulator over the run; the
+  numba law (``ctrl_init`` / ``ctrl_update``, compiled loop) is then stepped through the same
+  measured inputs and its torque and diagnostics compared period by period: bit for bit on the
+  two-link arm (no libm call differs: the same glibc exp / log / sqrt), to 1e-12 relative on the
+  UR5 (numba's tree kernels are compiled with contraction and reassociation; the C takes H p_hat
+  by the RNEA);
+* the float build in the loop within FLOAT_MAX_DQ of the double C loop;
+* ASan/UBSan replay of the whole run, outputs equal to the loop's torques;
+* Cortex-M4F size (two-link <= 8 KB .text) and single precision only; QEMU mps2-an386 replay
+  equal to the host float build within M4_RTOL.
+
+Cost: one double and one float build per case (module-scoped), UR5 runs cut to 0.3 s.
+"""
+
+import dataclasses
+import os
+import shutil
+import subprocess
+from importlib import resources
+
+import numpy as np
+import pytest
+
+import tvsmc
+from test_codegen_laws import (ARM_GCC, FLOAT_MAX_DQ, M4_RTOL, TREE_RTOL, _inputs, _m4_rows, _numba_replay,
+                               _robot_data)
+from tvsmc.codegen import arm_object_size, build_controller, compile_c, generate, write_code
+from tvsmc.control.gao import GaoReachingLaw
+from tvsmc.experiment_config import load_scenario
+
+LABELS = ("FxTSMC", "PdTSMC", "PTC", "ASTA", "ISMC", "SL-A", "Gao")
+ARMS = {"two_link": "compare", "ur5": "compare_ur5"}
+CASES = [(arm, label) for arm in ARMS for label in LABELS]
+_SCN = {}
+
+
+def _experiment(arm: str, label: str):
+    if arm not in _SCN:
+        if arm == "ur5":
+            _robot_data()
+        _SCN[arm] = load_scenario(str(resources.files("tvsmc.scenarios") / f"{ARMS[arm]}.toml"))
+    if label == "Gao":
+        ex = _SCN[arm].case("CT").experiment
+        ex = dataclasses.replace(ex, controller=GaoReachingLaw(ex.controller.model))
+    else:
+        ex = _SCN[arm].case(label).experiment
+    # the UR5 runs are cut to 0.3 s (3,660 periods) to keep the suite short, as in test_codegen_laws
+    T = ex.config.T if arm == "two_link" else 0.3
+    return dataclasses.replace(ex, config=dataclasses.replace(ex.config, record_every=1, T=T))
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """``runs(arm, label, float32)``: (experiment, C controller, closed-loop result with the C law), memoised."""
+    root = tmp_path_factory.mktemp("timelaws")
+    memo = {}
+
+    def get(arm, label, float32=False):
+        key = arm, label, float32
+        if key not in memo:
+            ex = _experiment(arm, label)
+            cc = build_controller(ex.controller, root / f"{arm}_{LABELS.index(label)}_{int(float32)}", float32=float32)
+            memo[key] = ex, cc, tvsmc.simulate(dataclasses.replace(ex, controller=cc))
+        return memo[key]
+
+    return get
+
+
+# ---------------------------------------------------------------------- in the loop
+@pytest.mark.parametrize("arm,label", CASES)
+def test_double_c_in_the_loop_equals_the_numba_law(runs, arm, label):
+    ex, cc, res = runs(arm, label)
+    assert res.ok and res.t.size >= int(ex.config.T / ex.config.Ts)  # the whole run, every period
+    ctl = ex.controller
+    U, D = _numba_replay(ctl.compiled(), *_inputs(ex, res), len(ctl.diag_names))
+    assert cc.diag_names == ctl.diag_names and cc.state_size == ctl.state_size
+    diag_c = np.stack([res.diagnostics[name] for name in ctl.diag_names], axis=1)
+    if arm == "two_link":  # same operations in the same order: the same bits
+        assert np.array_equal(U, res.u_cmd), np.abs(U - res.u_cmd).max()
+        assert np.array_equal(D, diag_c), np.abs(D - diag_c).max()
+    else:
+        scale = np.abs(U).max(axis=0)
+        assert np.all(np.abs(U - res.u_cmd) <= TREE_RTOL * scale), (np.abs(U - res.u_cmd) / scale).max()
+        np.testing.assert_allclose(diag_c, D, rtol=0, atol=TREE_RTOL * max(1.0, np.abs(D).max()))
+
+
+def test_the_runs_cover_every_branch_of_the_time_laws(runs):
+    """The two-link runs pass through each branch the C mirrors: the fixed-time law's continuation |e| < eps
+    (2)-(3) and the outer surface (1), the prescribed-time gain before and after its saturation, the adaptive
+    super-twisting gain growing (|s| > mu) and shrinking (|s| <= mu)."""
+    ex, _, res = runs("two_link", "FxTSMC")
+    e = np.abs(res.q_meas - ex.reference.sample(res.t)[0])
+    eps = ex.controller.eps
+    assert np.any(e < eps) and np.any(e >= eps)
+    ex, _, res = runs("two_link", "PTC")
+    mu = res.diagnostics["mu"][:, 0]
+    assert np.any(mu == ex.controller.mu_max) and np.any(mu < ex.controller.mu_max)
+    _, _, res = runs("two_link", "ASTA")
+    dalpha = np.diff(res.diagnostics["alpha"], axis=0)
+    assert np.any(dalpha > 0) and np.any(dalpha < 0)
+
+
+def test_the_comparison_sees_a_changed_law(runs):
+    """Another design of the same law stepped through the run does not give the recorded torques (one case per
+    emitter file)."""
+    for label, field, factor in (("PdTSMC", "Tc", 1.001), ("SL-A", "Gamma", 1.5)):
+        ex, _, res = runs("two_link", label)
+        ctl = ex.controller
+        other = dataclasses.replace(ctl, **{field: np.asarray(getattr(ctl, field)) * factor})
+        U, _ = _numba_replay(other.compiled(), *_inputs(ex, res), len(ctl.diag_names))
+        assert np.abs(U - res.u_cmd).max() > 1e-9, label
+
+
+@pytest.mark.parametrize("arm,label", CASES)
+def test_float_c_loop_within_the_stated_bound(runs, arm, label):
+    _, cf, rf = runs(arm, label, True)
+    _, _, rd = runs(arm, label)
+    assert cf.float32 and rf.ok
+    dq = np.abs(rf.q - rd.q).max()
+    assert dq <= FLOAT_MAX_DQ, dq
+    assert np.abs(rf.u_cmd - rd.u_cmd).max() > 0  # it is a float build
+
+
+# ---------------------------------------------------------------------- sanitizers
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
+@pytest.mark.parametrize("arm,label", CASES)
+def test_sanitizers_report_nothing_over_the_whole_run(runs, arm, label, tmp_path):
+    ex, cc, res = runs(arm, label)
+    src = os.path.dirname(cc.library)
+    path = tmp_path / "inputs.txt"
+    np.savetxt(path, np.column_stack(_inputs(ex, res)), fmt="%.17g")
+    exe = compile_c([os.path.join(src, "example_main.c"), os.path.join(src, "tvsmc_controller.c")], tmp_path / "san",
+                    flags=("-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"),
+                    cc="gcc")
+    proc = subprocess.run([str(exe), str(path)], capture_output=True, text=True,
+                          env={**os.environ, "ASAN_OPTIONS": "detect_leaks=1"})
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr[:2000]
+    out = np.loadtxt(proc.stdout.splitlines())
+    n = ex.controller.n
+    assert out.shape == (res.t.size, n + cc.state_size + len(cc.diag_names) * n)
+    np.testing.assert_array_equal(out[:, :n], res.u_cmd)  # the same C on the same inputs
+
+
+# ---------------------------------------------------------------------- Cortex-M4F
+@pytest.mark.skipif(not ARM_GCC, reason="arm-none-eabi-gcc is not installed (Debian: gcc-arm-none-eabi, "
+                                        "libnewlib-arm-none-eabi; .ci/run installs them)")
+@pytest.mark.parametrize("arm,label", CASES)
+def test_cortex_m4f_size_and_single_precision(arm, label, tmp_path):
+    ex = _experiment(arm, label)
+    write_code(generate(ex.controller, float32=True), tmp_path)
+    size = arm_object_size(tmp_path, tmp_path / "m4.o")
+    limit = 8192 if arm == "two_link" else 32768
+    assert 0 < size.text <= limit, size
+    assert set(size.undefined) <= {"sinf", "cosf", "expf", "logf", "sqrtf", "memcpy", "memset"}, size.undefined
+    assert not any(s.startswith("__aeabi_d") for s in size.undefined)
+
+
+from tvsmc.codegen.m4 import build_m4_replay, qemu_available, run_m4  # noqa: E402
+
+
+@pytest.mark.skipif(not qemu_available(), reason="qemu-system-arm or arm-none-eabi-gcc is not installed (Debian: "
+                                                 "qemu-system-arm, gcc-arm-none-eabi; .ci/run installs them)")
+@pytest.mark.parametrize("arm,label", CASES)
+def test_float_build_on_qemu_cortex_m4_equals_host_float_build(runs, arm, label, tmp_path):
+    ex, cf, rf = runs(arm, label, True)
+    src = os.path.dirname(cf.library)
+    rows = _m4_rows(ex, rf)
+    m4 = run_m4(build_m4_replay(src, rows, tmp_path / "m4", ex.controller.n))
+    path = tmp_path / "inputs.txt"
+    np.savetxt(path, rows, fmt="%.9g")
+    exe = compile_c([os.path.join(src, "example_main.c"), os.path.join(src, "tvsmc_controller.c")], tmp_path / "host")
+    host = np.loadtxt(subprocess.run([str(exe), str(path)], capture_output=True, text=True, check=True).stdout
+                      .splitlines(), ndmin=2)
+    assert m4.out.shape == host.shape == (rows.shape[0], host.shape[1])
+    scale = np.maximum(np.abs(host).max(axis=0), 1e-30)
+    rel = np.abs(m4.out.astype(float) - host) / scale
+    assert rel.max() <= M4_RTOL, rel.max()
