@@ -348,22 +348,25 @@ def test_cli_controller_without_emitter_exit_2(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "c").exists()
 
 
-def test_laws_without_emitter_are_refused_by_name():
-    """Every registered law codegen has no emitter for (this round's time laws and Gao's reaching law) is refused,
-    naming its registered name, class and compiled model."""
+def test_every_law_of_the_package_has_c_and_a_plug_in_law_without_emitter_is_refused_by_name(monkeypatch):
+    """Every law the package registers has a C emitter (the first eight here, this round's seven in
+    tests/test_codegen_timelaws.py); a law from outside the package (the registry's test plug-in, tests/plugins/)
+    has none and is refused, naming its registered name, class and compiled model."""
+    from pathlib import Path
+
     from tvsmc import TwoLinkArm
     from tvsmc._registry import components
     from tvsmc.codegen import supported
 
     with_c = set(supported()["controllers"])
-    assert with_c == {"gsmc", "smc", "terminal", "nonsingular_terminal", "fast_terminal", "super_twisting",
-                      "computed_torque", "pd_gravity"}
-    others = {name: cls for name, cls in components("controller").items() if name not in with_c}
-    assert others  # the package has laws without C (if none is left, this test has nothing to check)
-    arm = TwoLinkArm(payload=0.2)
-    for name, cls in others.items():
-        ctl = cls(arm)
-        pattern = (rf"^controller = '{name}' \({cls.__name__}\) \(compiled model {type(ctl.compiled()).__name__}\) "
-                   r"has no C emitter: codegen writes C for the controllers 'gsmc', ")
-        with pytest.raises(ValueError, match=pattern):
-            generate(ctl)
+    ours = {name for name, cls in components("controller").items() if cls.__module__.startswith("tvsmc.")}
+    assert len(ours) >= 15 and ours == with_c
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parent / "plugins"))
+    import scaled_pd
+
+    ctl = scaled_pd.ScaledPD(TwoLinkArm(payload=0.2))
+    assert "scaled_pd" in components("controller") and "scaled_pd" not in supported()["controllers"]
+    pattern = (r"^controller = 'scaled_pd' \(ScaledPD\) \(compiled model ScaledPDModel\) has no C emitter: codegen "
+               r"writes C for the controllers 'gsmc', ")
+    with pytest.raises(ValueError, match=pattern):
+        generate(ctl)

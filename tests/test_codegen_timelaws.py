@@ -38,7 +38,11 @@ from tvsmc.experiment_config import load_scenario
 
 LABELS = ("FxTSMC", "PdTSMC", "PTC", "ASTA", "ISMC", "SL-A", "Gao")
 ARMS = {"two_link": "compare", "ur5": "compare_ur5"}
-CASES = [(arm, label) for arm in ARMS for label in LABELS]
+#: one xdist worker per arm (``--dist loadgroup``): each arm's builds and runs (module-scoped) are made once, the
+#: compiled loop with a C law on that arm is compiled by one worker only, and the two arms run side by side
+CASES = [pytest.param(arm, label, marks=pytest.mark.xdist_group(f"codegen_timelaws_{arm}"))
+         for arm in ARMS for label in LABELS]
+TWO_LINK = pytest.mark.xdist_group("codegen_timelaws_two_link")
 _SCN = {}
 
 
@@ -92,6 +96,7 @@ def test_double_c_in_the_loop_equals_the_numba_law(runs, arm, label):
         np.testing.assert_allclose(diag_c, D, rtol=0, atol=TREE_RTOL * max(1.0, np.abs(D).max()))
 
 
+@TWO_LINK
 def test_the_runs_cover_every_branch_of_the_time_laws(runs):
     """The two-link runs pass through each branch the C mirrors: the fixed-time law's continuation |e| < eps
     (2)-(3) and the outer surface (1), the prescribed-time gain before and after its saturation, the adaptive
@@ -108,6 +113,7 @@ def test_the_runs_cover_every_branch_of_the_time_laws(runs):
     assert np.any(dalpha > 0) and np.any(dalpha < 0)
 
 
+@TWO_LINK
 def test_the_comparison_sees_a_changed_law(runs):
     """Another design of the same law stepped through the run does not give the recorded torques (one case per
     emitter file)."""
@@ -133,12 +139,14 @@ def test_float_c_loop_within_the_stated_bound(runs, arm, label):
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
 @pytest.mark.parametrize("arm,label", CASES)
 def test_sanitizers_report_nothing_over_the_whole_run(runs, arm, label, tmp_path):
+    """-O0 (the sanitizers' usual level: no access optimised away; and a third of -O2's build time)."""
     ex, cc, res = runs(arm, label)
     src = os.path.dirname(cc.library)
     path = tmp_path / "inputs.txt"
     np.savetxt(path, np.column_stack(_inputs(ex, res)), fmt="%.17g")
     exe = compile_c([os.path.join(src, "example_main.c"), os.path.join(src, "tvsmc_controller.c")], tmp_path / "san",
-                    flags=("-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"),
+                    flags=("-O0", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+                           "-fno-omit-frame-pointer"),
                     cc="gcc")
     proc = subprocess.run([str(exe), str(path)], capture_output=True, text=True,
                           env={**os.environ, "ASAN_OPTIONS": "detect_leaks=1"})
