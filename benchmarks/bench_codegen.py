@@ -10,7 +10,8 @@
     -mfpu=fpv4-sp-d16 -mfloat-abi=hard``): .text of the object and of ``step``. Target <= 8 KB.
 (c) Closed loop, step and circle scenarios, forcing none / REA / TVSMC: the C law (double and
     float) in the loop against the numba loop: max |dq| [rad] and max |dIAE| per joint [rad s].
-(d) Every law x {two-link, UR5} (the cases of the built-in compare / compare_ur5 scenarios):
+(d) Every law x {two-link, UR5} (the cases of the built-in compare / compare_ur5 scenarios, and
+    Gao's reaching law with its defaults on the CT case's experiment):
     M4F .text of the float object, host step time of the double build (C harness), and the
     float build on QEMU's Cortex-M4 (mps2-an386): instructions per step (exact, QEMU's
     execution log) and the estimated cycles at CPI_ESTIMATE cycles per instruction against a
@@ -19,6 +20,7 @@
 
     PYTHONPATH=src python benchmarks/bench_codegen.py            # about 30 s
     PYTHONPATH=src python benchmarks/bench_codegen.py --quick    # fewer repeats
+    PYTHONPATH=src python benchmarks/bench_codegen.py --quick --laws-only --labels FxTSMC,Gao   # part (d), two laws
 """
 
 from __future__ import annotations
@@ -52,7 +54,9 @@ TARGET_STEP_UR5_US = 2.0
 CPI_ESTIMATE = 2.0
 M4_HZ = 168e6
 LOOP_HZ = 1e3
-LABELS = ("TVSMC", "REA-GSMC", "SMC", "TSMC", "NTSMC", "NFTSMC", "STA", "CT", "PD+g")
+LABELS = ("TVSMC", "REA-GSMC", "SMC", "TSMC", "NTSMC", "NFTSMC", "STA", "CT", "PD+g",
+          # this round's laws (issue 16): the compare cases, and Gao's reaching law (its defaults, on CT's experiment)
+          "FxTSMC", "PdTSMC", "PTC", "ASTA", "ISMC", "SL-A", "Gao")
 
 HARNESS = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -231,7 +235,17 @@ def bench_loop(work: Path) -> list:
     return rows
 
 
-def bench_laws(work: Path, N: int, repeats: int, m4_rows: int) -> list:
+def law_case(scn, label: str):
+    """The experiment of case ``label`` of a compare scenario; ``"Gao"``: GaoReachingLaw (defaults) on CT's."""
+    if label == "Gao":
+        from tvsmc.control.gao import GaoReachingLaw
+
+        ex = scn.case("CT").experiment
+        return dataclasses.replace(ex, controller=GaoReachingLaw(ex.controller.model))
+    return scn.case(label).experiment
+
+
+def bench_laws(work: Path, N: int, repeats: int, m4_rows: int, labels=LABELS) -> list:
     """(arm, label, M4 .text, host ns per step (CPU, median), instructions per step (median, max) or None)."""
     from tvsmc.codegen.m4 import build_m4_replay, qemu_available, run_m4
 
@@ -242,8 +256,8 @@ def bench_laws(work: Path, N: int, repeats: int, m4_rows: int) -> list:
         except (ValueError, ImportError) as exc:  # the urdf extra is missing
             print(f"    {arm}: skipped ({exc})")
             continue
-        for label in LABELS:
-            ex = scn.case(label).experiment
+        for label in labels:
+            ex = law_case(scn, label)
             ex = dataclasses.replace(ex, config=dataclasses.replace(ex.config, record_every=1, T=0.2))
             d = work / f"laws_{arm}_{LABELS.index(label)}"
             write_code(generate(ex.controller, float32=True), d / "f32", force=True)
@@ -272,14 +286,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--laws-only", action="store_true", help="part (d) only")
+    ap.add_argument("--labels", default=",".join(LABELS), help="part (d): the laws, comma-separated (default: all)")
     args = ap.parse_args()
+    labels = tuple(x for x in args.labels.split(",") if x)
+    unknown = sorted(set(labels) - set(LABELS))
+    if unknown:
+        ap.error(f"--labels: unknown law(s) {unknown}; allowed: {', '.join(LABELS)}")
     N, repeats = (200_000, 5) if args.quick else (2_000_000, 11)
     print(f"tvsmc {tvsmc.__version__}, load average {os.getloadavg()[0]:.2f}")
     with tempfile.TemporaryDirectory(prefix="tvsmc_bench_codegen_") as tmp:
         work = Path(tmp)
         if not args.laws_only:
             parts_abc(work, N, repeats)
-        laws_table(work, N, repeats, args.quick)
+        laws_table(work, N, repeats, args.quick, labels)
     print(f"\nload average {os.getloadavg()[0]:.2f}")
 
 
@@ -311,14 +330,14 @@ def parts_abc(work: Path, N: int, repeats: int) -> None:
               f"{r[5]:11.2e} {r[6]:9.2e} {r[7]:9.2e}")
 
 
-def laws_table(work: Path, N: int, repeats: int, quick: bool) -> None:
+def laws_table(work: Path, N: int, repeats: int, quick: bool, labels=LABELS) -> None:
     """Part (d)."""
     print(f"\n(d) every law x arm: M4F float .text, host double step (CPU, median of {repeats} x {N // 10:,}), "
           f"QEMU Cortex-M4 instructions per step (median / max over the replay), estimated cycles at "
           f"CPI {CPI_ESTIMATE:g} and their share of a {LOOP_HZ:g} Hz period at {M4_HZ / 1e6:g} MHz")
     print(f"    {'arm':8s} {'law':9s} {'.text':>6s} {'host ns':>8s} {'instr med':>10s} {'max':>7s} "
           f"{'cycles':>8s} {'share':>6s}  verdict")
-    for arm, label, text, ns, ins in bench_laws(work, N // 10, repeats, 25 if quick else 60):
+    for arm, label, text, ns, ins in bench_laws(work, N // 10, repeats, 25 if quick else 60, labels):
         checks = [text <= (TARGET_TEXT if arm == "two-link" else TARGET_TEXT_UR5)]
         if arm == "UR5" and label == "TVSMC":
             checks.append(ns <= TARGET_STEP_UR5_US * 1e3)
