@@ -10,7 +10,8 @@ same state layout, so state vectors compare one to one.
 
 Supported: every law of :mod:`tvsmc.control` (GSMC with forcing none, exponential,
 time_varying; conventional, terminal, nonsingular terminal, fast terminal and super-twisting
-SMC; computed torque; PD + gravity) on :class:`~tvsmc.plants.TwoLinkArm` and on any
+SMC; computed torque; PD + gravity; fixed-, predefined- and prescribed-time SMC, adaptive
+super-twisting, integral SMC, Slotine-Li adaptive, Gao's reaching law) on :class:`~tvsmc.plants.TwoLinkArm` and on any
 :class:`~tvsmc.plants.rigid_tree.RigidTree` (a URDF arm) of at most
 :data:`tvsmc.codegen.c_tree.MAX_TREE_JOINTS` joints, through the emitter registry of
 :mod:`tvsmc.codegen.emitters`. Anything else raises ``ValueError`` naming the component.
