@@ -125,6 +125,49 @@ def test_the_comparison_sees_a_changed_law(runs):
         assert np.abs(U - res.u_cmd).max() > 1e-9, label
 
 
+def _guard_rows(n: int, seed: int) -> np.ndarray:
+    """40 periods 25 ms apart (t up to 1 s: past every design time) whose errors sit on the laws' guards: e = 0
+    exactly (with e' = 0 in the first four: s = 0), |e| = 1e-9 (below e_min), |e| = 1e-3 (the fixed-time eps), and
+    random errors and rates."""
+    rng = np.random.default_rng(seed)
+    K = 40
+    t = 0.025 * np.arange(K)
+    q = rng.uniform(-2.0, 2.0, (K, n))
+    e = rng.choice([0.0, 1e-9, -1e-9, 1e-3, -1e-3, 0.3, -0.7], size=(K, n))
+    e[::3] = rng.normal(0.0, 0.5, (len(e[::3]), n))
+    qd = rng.choice([0.0, 1.0], size=(K, n)) * rng.normal(0.0, 2.0, (K, n))
+    qd_d = rng.choice([0.0, 1.0], size=(K, n)) * rng.normal(0.0, 1.0, (K, n))
+    qdd_d = rng.normal(0.0, 3.0, (K, n))
+    e[:4] = qd[:4] = qd_d[:4] = 0.0  # s = 0 exactly: the adaptive gain shrinks from the start
+    return np.column_stack([t, q, qd, q - e, qd_d, qdd_d])
+
+
+@TWO_LINK
+@pytest.mark.parametrize("label", LABELS)
+def test_double_c_equals_the_numba_law_on_the_guards(runs, label, tmp_path):
+    """Inputs the closed loop does not produce: e = 0 and |e| < e_min (predefined time's max(|e|, e_min)), the
+    fixed-time switch at |e| = eps, periods of 25 ms (the adaptive gain of super-twisting hits its floor alpha_m / 2
+    in one period; the prescribed-time gain saturates), random rates: the C replay (example_main, 17 digits) and
+    the numba law give the same bits."""
+    ex, cc, _ = runs("two_link", label)
+    n = ex.controller.n
+    rows = _guard_rows(n, 16 + LABELS.index(label))
+    src = os.path.dirname(cc.library)
+    np.savetxt(tmp_path / "rows.txt", rows, fmt="%.17g")
+    exe = compile_c([os.path.join(src, "example_main.c"), os.path.join(src, "tvsmc_controller.c")], tmp_path / "ex")
+    out = np.loadtxt(subprocess.run([str(exe), str(tmp_path / "rows.txt")], capture_output=True, text=True,
+                                    check=True).stdout.splitlines(), ndmin=2)
+    cols = [np.ascontiguousarray(rows[:, 1 + k * n:1 + (k + 1) * n]) for k in range(5)]
+    U, D = _numba_replay(ex.controller.compiled(), np.ascontiguousarray(rows[:, 0]), *cols, len(cc.diag_names))
+    assert np.all(np.isfinite(U))
+    np.testing.assert_array_equal(out[:, :n], U)
+    np.testing.assert_array_equal(out[:, n + cc.state_size:], D.reshape(len(rows), -1))
+    if label == "ASTA":  # the floor was reached
+        assert np.any(D[:, 2] == 0.5 * ex.controller.alpha_m)
+    if label == "PTC":
+        assert np.any(D[:, 1] == ex.controller.mu_max)
+
+
 @pytest.mark.parametrize("arm,label", CASES)
 def test_float_c_loop_within_the_stated_bound(runs, arm, label):
     _, cf, rf = runs(arm, label, True)
