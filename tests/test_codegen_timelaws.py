@@ -210,7 +210,7 @@ def test_cortex_m4f_size_and_single_precision(arm, label, tmp_path):
     size = arm_object_size(tmp_path, tmp_path / "m4.o")
     limit = 8192 if arm == "two_link" else 32768
     assert 0 < size.text <= limit, size
-    assert set(size.undefined) <= {"sinf", "cosf", "expf", "logf", "sqrtf", "memcpy", "memset"}, size.undefined
+    assert set(size.undefined) <= {"sinf", "cosf", "expf", "logf", "memcpy", "memset"}, size.undefined
     assert not any(s.startswith("__aeabi_d") for s in size.undefined)
 
 
