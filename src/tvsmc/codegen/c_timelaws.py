@@ -105,8 +105,8 @@ def predefined_time_c(ctl, model, plant: PlantC, P: CPrecision) -> LawC:
     lit = P.lit
     p = float(model.p)
     cap = _EXP_CAP if not P.float32 else math.log(1e30)
-    consts = [f"static const tvsmc_real P_EXP = {lit(p, 'p')};  /* p of Phi_T(x) = exp(|x|^p) sig(x)^(1-p) / (p T) (1), "
-              "0 < p < 1 */",
+    consts = [f"static const tvsmc_real P_EXP = {lit(p, 'p')};  /* p of Phi_T(x) = exp(|x|^p) sig(x)^(1-p) / (p T) "
+              "(1), 0 < p < 1 */",
               f"static const tvsmc_real ONE_M_P = {lit(1.0 - p, '1 - p')};  /* 1 - p */",
               f"static const tvsmc_real E_MIN = {lit(model.e_min, 'e_min')};  /* e_min, regularisation of |e|^(-p) "
               "in (5) [rad] */",
