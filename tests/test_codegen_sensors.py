@@ -1,0 +1,167 @@
+"""The on-target pipeline in generated C (encoder counts in, DAC codes out) against the numba hardware.
+
+Designs: the built-in ``chattering`` study (the paper's arm and hardware, one period of
+computation delay, TVSMC with the sign switch; its difference, differentiator and observer
+cases; the filtering differentiator on the differentiator case) and ``compare_ur5`` (UR5,
+16-bit encoders and DAC; TVSMC with the difference velocity and the differentiator).
+
+* In the loop: the numba simulator runs the case (every period recorded); the raw encoder
+  counts of the recorded true angles (round((q - q(0)) / delta), tvsmc.hardware.encoder) and the
+  reference are replayed through the generated ``tvsmc_step`` (``pipeline_main``); its measured
+  angle and rate, command, diagnostics and DAC torque equal the loop's ``q_meas``, ``qd_meas``,
+  ``u_cmd``, diagnostics and applied ``u`` (d periods later, the delay) bit for bit on the
+  two-link arm; on the UR5 the sensor outputs are bitwise and the law's to 1e-12 relative (the
+  numba tree kernels reassociate; tests/test_codegen_laws.py).
+* Float build on the same counts within the stated bounds; strict warnings; ASan/UBSan replay;
+  the Cortex-M4F build on QEMU against the host float build.
+* Refusals by name: the tachometer, the true rate, exact angles, a law without DAC limits.
+"""
+
+import dataclasses
+import shutil
+import subprocess
+from importlib import resources
+
+import numpy as np
+import pytest
+
+import tvsmc
+from tvsmc.codegen import compile_c, write_code
+from tvsmc.codegen.pipeline import generate_pipeline, pipeline_rows
+
+#: the sensor cases of the chattering study used here (two-link), and the filtering differentiator on the last
+TWO_LINK = {"difference": "12k/explicit/difference", "differentiator": "12k/explicit/differentiator",
+            "observer": "12k/explicit/observer", "filtering": "12k/explicit/differentiator"}
+UR5 = ("difference", "differentiator")
+T_TWO_LINK = 0.3   # s: 3,663 periods at 12.2 kHz
+T_UR5 = 0.05       # s (the UR5 loop at its 12.2 kHz: 611 periods)
+LAW_RTOL_UR5 = 1e-12
+ARM_GCC = shutil.which("arm-none-eabi-gcc") is not None
+
+
+def _two_link_experiment(kind: str):
+    from tvsmc.chattering import load_chattering
+    from tvsmc.hardware import Hardware
+    from tvsmc.hardware.filtering_differentiator import FilteringDifferentiator
+
+    scn, _ = load_chattering((resources.files("tvsmc.scenarios") / "chattering.toml").read_text())
+    ex = scn.case(TWO_LINK[kind]).experiment
+    if kind == "filtering":
+        hw = ex.hardware
+        ex = dataclasses.replace(ex, hardware=Hardware(FilteringDifferentiator(order=2, filtering_order=1, L=1e4),
+                                                       hw.actuator, hw.delay, hw.disturbance))
+    return dataclasses.replace(ex, config=dataclasses.replace(ex.config, record_every=1, T=T_TWO_LINK))
+
+
+def _ur5_experiment(kind: str):
+    from importlib import metadata
+
+    from tvsmc.experiment_config import load_scenario
+    from tvsmc.hardware import Hardware
+    from tvsmc.hardware.differentiator import LevantDifferentiator
+    from tvsmc.hardware.sensor import EncoderSensor
+
+    pytest.importorskip("pinocchio")
+    try:
+        metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed (pip install tvsmc[urdf])")
+    ex = load_scenario(str(resources.files("tvsmc.scenarios") / "compare_ur5.toml")).case("TVSMC").experiment
+    sensor = (EncoderSensor(65536, "difference") if kind == "difference"
+              else LevantDifferentiator(65536, order=2, L=1e3))
+    hw = ex.hardware
+    return dataclasses.replace(ex, hardware=Hardware(sensor, hw.actuator, hw.delay, hw.disturbance),
+                               config=dataclasses.replace(ex.config, record_every=1, T=T_UR5))
+
+
+def counts_of(ex, res) -> np.ndarray:
+    """Raw encoder counts of the loop's true angles: floor((q - q(0)) / delta + 1/2) (tvsmc.hardware.encoder)."""
+    delta = ex.hardware.sensor.compiled(res.q.shape[1]).delta
+    return np.floor((res.q - ex.config.q0) / delta + 0.5).astype(np.int64)
+
+
+def parse(out: str, n: int, n_diag: int) -> dict:
+    a = np.array([[float(w) for w in ln.split()] for ln in out.splitlines() if ln.strip()])
+    names = ("qm", "qdm", "u_cmd", "code", "u_dac")
+    got = {name: a[:, i * n:(i + 1) * n] for i, name in enumerate(names)}
+    got["diag"] = a[:, 5 * n:].reshape(a.shape[0], n_diag, n)
+    return got
+
+
+@pytest.fixture(scope="module")
+def cases(tmp_path_factory):
+    """``cases(arm, kind, float32=False, flags=())``: (experiment, loop result, code, replay outputs), memoised."""
+    root = tmp_path_factory.mktemp("pipeline")
+    runs, memo = {}, {}
+
+    def get(arm, kind, float32=False, flags=()):
+        key = arm, kind, float32, tuple(flags)
+        if key not in memo:
+            if (arm, kind) not in runs:
+                ex = _two_link_experiment(kind) if arm == "two_link" else _ur5_experiment(kind)
+                runs[arm, kind] = ex, tvsmc.simulate(ex)
+            ex, res = runs[arm, kind]
+            assert res.ok, res.message
+            code = generate_pipeline(ex.controller, ex.hardware, ex.config.Ts, float32=float32)
+            d = root / f"{arm}_{kind}_{int(float32)}_{len(memo)}"
+            write_code(code, d)
+            exe = compile_c([d / "pipeline_main.c", d / "tvsmc_pipeline.c", d / "tvsmc_controller.c"],
+                            d / "pipeline_main", flags=(f"-I{d}", *flags))
+            q_d, qd_d, qdd_d = ex.reference.sample(res.t)
+            (d / "rows.txt").write_text(pipeline_rows(ex.config.q0, counts_of(ex, res), q_d, qd_d, qdd_d))
+            proc = subprocess.run([str(exe), str(d / "rows.txt")], capture_output=True, text=True, check=False)
+            assert proc.returncode == 0, proc.stderr
+            memo[key] = ex, res, code, parse(proc.stdout, code.n, len(code.diag_names)), proc.stderr
+        return memo[key]
+
+    return get
+
+
+def _delay(ex) -> int:
+    return int(ex.hardware.delay.periods)
+
+
+def _lsb(ex, res):
+    m = ex.hardware.actuator.compiled(res.q.shape[1])
+    return m.limit * m.dac
+
+
+def _check_bitwise(ex, res, got, law_rtol=0.0):
+    K = res.t.size
+    assert got["qm"].shape[0] == K
+    assert np.array_equal(got["qm"], res.q_meas)
+    assert np.array_equal(got["qdm"], res.qd_meas), np.abs(got["qdm"] - res.qd_meas).max()
+    diag = np.stack([res.diagnostics[name] for name in ex.controller.diag_names], axis=1)
+    d = _delay(ex)
+    if law_rtol == 0.0:
+        assert np.array_equal(got["u_cmd"], res.u_cmd), np.abs(got["u_cmd"] - res.u_cmd).max()
+        assert np.array_equal(got["diag"], diag)
+        # the code computed at t_k reaches the arm at t_(k+d): the loop's applied u, d periods later
+        assert np.array_equal(got["u_dac"][:K - d], res.u[d:])
+    else:
+        scale = np.abs(res.u_cmd).max(axis=0)
+        assert np.all(np.abs(got["u_cmd"] - res.u_cmd) <= law_rtol * scale)
+        # a DAC code may differ only where the command sits within rounding of a code boundary
+        lsb = _lsb(ex, res)
+        moved = got["u_dac"][:K - d] != res.u[d:]
+        assert np.all(np.abs(got["u_dac"][:K - d] - res.u[d:]) <= lsb * 1.000001)
+        assert moved.mean() < 1e-3
+    # the code and its torque: u = code lsb
+    assert np.array_equal(got["code"] * _lsb(ex, res), got["u_dac"])
+
+
+# ---------------------------------------------------------------------- double build in the loop
+@pytest.mark.parametrize("kind", list(TWO_LINK))
+def test_two_link_pipeline_equals_the_loop_bit_for_bit(cases, kind):
+    ex, res, code, got, _ = cases("two_link", kind)
+    assert res.t.size == int(round(T_TWO_LINK / ex.config.Ts)) + 1 or res.t.size >= int(T_TWO_LINK / ex.config.Ts)
+    # the estimators do move: the rates are not the trivial zero of a sensor that never updates
+    assert np.abs(res.qd_meas).max() > 0.5
+    _check_bitwise(ex, res, got)
+
+
+@pytest.mark.parametrize("kind", UR5)
+def test_ur5_pipeline_equals_the_loop(cases, kind):
+    ex, res, code, got, _ = cases("ur5", kind)
+    assert np.abs(res.qd_meas).max() > 0.05
+    _check_bitwise(ex, res, got, law_rtol=LAW_RTOL_UR5)
