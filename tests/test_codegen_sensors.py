@@ -165,3 +165,28 @@ def test_ur5_pipeline_equals_the_loop(cases, kind):
     ex, res, code, got, _ = cases("ur5", kind)
     assert np.abs(res.qd_meas).max() > 0.05
     _check_bitwise(ex, res, got, law_rtol=LAW_RTOL_UR5)
+
+
+# ---------------------------------------------------------------------- float build
+#: float pipeline against the double pipeline on the same counts: max |sigma_float - sigma_double| per sensor [rad/s]
+#: (measured 1.4e-3 difference: one float ulp of the angle over Ts; 3.3e-4 differentiator; 6.0e-3 filtering; 6.3e-2
+#: observer, which integrates the torque of its own float pipeline's codes, so the sign switch's flips feed back)
+FLOAT_SIGMA = {"difference": 2e-3, "differentiator": 2e-3, "filtering": 1e-2, "observer": 0.1}
+
+
+@pytest.mark.parametrize("kind", list(TWO_LINK))
+def test_float_pipeline_within_the_stated_bound(cases, kind):
+    ex, res, code, gd, _ = cases("two_link", kind)
+    _, _, _, gf, _ = cases("two_link", kind, float32=True)
+    # the angle q(0) + count delta rounded to float: within one float ulp of pi/2 (|q| < 2 here)
+    assert np.abs(gf["qm"] - gd["qm"]).max() <= 2.0 ** -23 * 2
+    si = list(ex.controller.diag_names).index("sigma")
+    sd, sf = gd["diag"][:, si, :], gf["diag"][:, si, :]
+    assert np.abs(sf - sd).max() <= FLOAT_SIGMA[kind]
+    # a DAC code moves by more than its rounding (one code, plus one for the float command's rounding) only where
+    # the sign switch flipped: the two builds' sigma on either side of 0 (sign law of the chattering study); the
+    # observer's rate also differs by up to FLOAT_SIGMA, which moves H p_hat by a few codes (measured 4)
+    dc = np.abs(gf["code"] - gd["code"])
+    flipped = np.sign(sf) != np.sign(sd)
+    assert np.all(dc[~flipped] <= (8 if kind == "observer" else 2)), dc[~flipped].max()
+    assert (dc > 0).mean() < (0.6 if kind == "observer" else 0.06)
