@@ -18,6 +18,7 @@ cases; the filtering differentiator on the differentiator case) and ``compare_ur
 """
 
 import dataclasses
+import re
 import shutil
 import subprocess
 from importlib import resources
@@ -190,3 +191,120 @@ def test_float_pipeline_within_the_stated_bound(cases, kind):
     flipped = np.sign(sf) != np.sign(sd)
     assert np.all(dc[~flipped] <= (8 if kind == "observer" else 2)), dc[~flipped].max()
     assert (dc > 0).mean() < (0.6 if kind == "observer" else 0.06)
+
+
+# ---------------------------------------------------------------------- sanitizers, warnings
+@pytest.mark.parametrize("arm,kind", [("two_link", k) for k in TWO_LINK] + [("ur5", "differentiator")])
+def test_sanitizer_replay_of_the_whole_run(cases, arm, kind):
+    """ASan + UBSan (no recovery) build of pipeline_main over the recorded run: no report, the loop's outputs."""
+    ex, res, code, got, err = cases(arm, kind, flags=("-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"))
+    assert "runtime error" not in err and "AddressSanitizer" not in err
+    _check_bitwise(ex, res, got, law_rtol=0.0 if arm == "two_link" else LAW_RTOL_UR5)
+
+
+def test_strict_warnings_and_only_freestanding_headers(cases):
+    """-std=c99 -Wall -Wextra -Wpedantic -Werror passed above (compile_c); the pipeline includes <math.h>, <stdint.h>."""
+    for kind in TWO_LINK:
+        _, _, code, _, _ = cases("two_link", kind)
+        inc = [ln for ln in (code.files["tvsmc_pipeline.c"] + code.files["tvsmc_pipeline.h"]).splitlines()
+               if ln.startswith("#include")]
+        assert sorted(inc) == sorted(["#include <math.h>", '#include "tvsmc_pipeline.h"', "#include <stdint.h>",
+                                      '#include "tvsmc_controller.h"'])
+        text = code.files["tvsmc_pipeline.c"]
+        assert "malloc" not in text
+        # no mutable global state: every file-scope object is const (functions are followed by "(")
+        assert not re.findall(r"^(?:static )?(?!const)\w+ \**\w+\s*(?:\[|=|;)", text, flags=re.M)
+        assert re.findall(r"^static const tvsmc_real \w+\[", text, flags=re.M)   # the check sees the tables
+
+
+# ---------------------------------------------------------------------- refusals by name
+def _paper_controller():
+    from tvsmc import SlidingModeController, TwoLinkArm
+
+    return SlidingModeController(TwoLinkArm(payload=0.2))
+
+
+@pytest.mark.parametrize("sensor,match", [
+    ("tachometer", r"hardware.sensor = 'encoder' \(EncoderSensor\) with velocity = 'tachometer' has no on-target "
+                   r"code: the pulse-timing tachometer is an analogue/timer device"),
+    ("ideal", r"hardware.sensor = 'encoder' \(EncoderSensor\) with velocity = 'ideal' has no on-target code"),
+    ("exact", r"hardware.sensor = 'differentiator' \(LevantDifferentiator\) has counts_per_rev = false"),
+    ("custom", r"hardware.sensor = 'Custom' \(Custom\) \(compiled model JointSensorModel\) has no on-target C "
+               r"emitter; codegen writes on-target C for the sensors 'encoder' \(velocity = 'difference'\)"),
+])
+def test_sensors_without_on_target_code_are_refused_by_name(sensor, match):
+    from tvsmc.hardware import Hardware
+    from tvsmc.hardware.base import Sensor
+    from tvsmc.hardware.differentiator import LevantDifferentiator
+    from tvsmc.hardware.sensor import EncoderSensor
+
+    @dataclasses.dataclass(frozen=True)
+    class Custom(Sensor):
+        def compiled(self, n):
+            return EncoderSensor(8192, "difference").compiled(n)
+
+    s = {"tachometer": EncoderSensor(), "ideal": EncoderSensor(velocity="ideal"),
+         "exact": LevantDifferentiator(counts_per_rev=None), "custom": Custom()}[sensor]
+    with pytest.raises(ValueError, match="^" + match):
+        generate_pipeline(_paper_controller(), Hardware.paper(sensor=s), 1e-3)
+
+
+def test_actuator_without_dac_and_bad_period_are_refused():
+    from tvsmc.hardware import Hardware
+    from tvsmc.hardware.sensor import EncoderSensor
+
+    sensor = EncoderSensor(velocity="difference")
+    with pytest.raises(ValueError, match=r"^hardware.actuator has torque_limit = None, dac_bits = 12: the pipeline "
+                                         r"writes DAC codes"):
+        generate_pipeline(_paper_controller(), Hardware(sensor=sensor), 1e-3)
+    with pytest.raises(ValueError, match=r"^hardware.actuator has torque_limit = .*dac_bits = None"):
+        generate_pipeline(_paper_controller(), Hardware.paper(sensor=sensor, dac_bits=None), 1e-3)
+    with pytest.raises(ValueError, match=r"^Ts = 0.0 is invalid"):
+        generate_pipeline(_paper_controller(), Hardware.paper(sensor=sensor), 0.0)
+
+
+def test_observer_on_a_tree_is_refused_by_name():
+    from tvsmc import ComputedTorque
+    from tvsmc.hardware import Hardware
+    from tvsmc.hardware.observer import VelocityObserver
+    from tvsmc.plants.rigid_tree import RigidTree
+
+    n = 2
+    body = np.array([1.0, 0.1, 0.0, 0.0, 0.02, 0.0, 0.02, 0.0, 0.0, 0.02])
+    tree = RigidTree(("j0", "j1"), ("link0", "link1"), (-1, 0), ("revolute",) * n, np.tile([0.0, 0.0, 1.0], (n, 1)),
+                     np.tile(np.eye(3), (n, 1, 1)), np.tile([0.2, 0.0, 0.0], (n, 1)), np.tile(body, (n, 1)))
+    hw = Hardware.paper(sensor=VelocityObserver(tree))
+    with pytest.raises(ValueError, match=r"^hardware.sensor = 'observer' \(VelocityObserver\) on the model RigidTree "
+                                         r"\(compiled model RigidTreeModel\) has no on-target C"):
+        generate_pipeline(ComputedTorque(tree), hw, 1e-3)
+
+
+# ---------------------------------------------------------------------- command line
+def _toml(tmp_path, sensor: str):
+    text = (resources.files("tvsmc.scenarios") / "step.toml").read_text()
+    cfg = tmp_path / "step_pipe.toml"
+    cfg.write_text(text + f"\n[hardware.sensor]\n{sensor}\n")
+    return cfg
+
+
+def test_cli_pipeline_writes_the_files(tmp_path, capsys):
+    from tvsmc.cli import main
+
+    cfg, out = _toml(tmp_path, 'type = "differentiator"\norder = 2\nL = 1e4'), tmp_path / "c"
+    assert main(["codegen", str(cfg), "--case", "TVSMC", "--out", str(out), "--pipeline"]) == 0
+    assert "pipeline: Levant's robust exact differentiator of order 2" in capsys.readouterr().out
+    for name in ("tvsmc_pipeline.h", "tvsmc_pipeline.c", "pipeline_main.c", "tvsmc_controller.c", "Makefile"):
+        assert (out / name).is_file()
+    assert "#define TVSMC_TS 8.192e-05" in (out / "tvsmc_pipeline.h").read_text()
+    assert main(["codegen", str(cfg), "--case", "TVSMC", "--out", str(tmp_path / "plain")]) == 0
+    assert not (tmp_path / "plain" / "tvsmc_pipeline.c").exists()   # without --pipeline: the controller only
+
+
+def test_cli_pipeline_refuses_the_tachometer(tmp_path, capsys):
+    from tvsmc.cli import main
+
+    cfg = _toml(tmp_path, 'type = "encoder"\nvelocity = "tachometer"')
+    assert main(["codegen", str(cfg), "--case", "TVSMC", "--out", str(tmp_path / "c"), "--pipeline"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("tvsmc: error: codegen: hardware.sensor = 'encoder' (EncoderSensor) "
+                                               "with velocity = 'tachometer' has no on-target code")

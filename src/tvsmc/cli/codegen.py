@@ -1,7 +1,9 @@
-"""Sub-command ``tvsmc codegen CONFIG.toml [--case LABEL] --out DIR [--float32] [--force]``.
+"""Sub-command ``tvsmc codegen CONFIG.toml [--case LABEL] --out DIR [--float32] [--pipeline] [--force]``.
 
 Writes the controller of one case of a scenario file as portable C99 (``tvsmc_controller.h``,
-``tvsmc_controller.c``, ``example_main.c``, ``Makefile``; see docs/codegen.md). Bad input (an
+``tvsmc_controller.c``, ``example_main.c``, ``Makefile``; see docs/codegen.md); ``--pipeline`` adds the
+case's on-target hardware (sensor estimator, DAC) around it as one ``tvsmc_step``
+(``tvsmc_pipeline.h`` / ``.c``, ``pipeline_main.c``; :mod:`tvsmc.codegen.pipeline`). Bad input (an
 unknown case, a scenario without a controller, a controller or plant codegen does not support,
 files that exist without ``--force``, an unwritable folder) prints one line
 ``tvsmc: error: codegen: ...`` and exits with status 2.
@@ -24,6 +26,9 @@ def add_commands(sub) -> None:
                                                      "has more than one case)")
     g.add_argument("--out", metavar="DIR", required=True, help="output folder (created if missing)")
     g.add_argument("--float32", action="store_true", help="tvsmc_real is float instead of double")
+    g.add_argument("--pipeline", action="store_true",
+                   help="also write the on-target pipeline of the case's hardware: encoder counts in, sensor "
+                        "estimator, law, DAC codes out, as one tvsmc_step (tvsmc_pipeline.h/.c)")
     g.add_argument("--force", action="store_true", help="overwrite existing files in DIR")
     g.set_defaults(func=cmd_codegen)
 
@@ -50,13 +55,21 @@ def cmd_codegen(args: argparse.Namespace) -> int:
                              f"{', '.join(map(repr, labels))}")
         case = scn.case(args.case)
     try:
-        code = generate(case.experiment.controller, float32=args.float32,
-                        source=f"{Path(args.config).name}, case {case.label!r}")
+        source = f"{Path(args.config).name}, case {case.label!r}"
+        if getattr(args, "pipeline", False):
+            from ..codegen.pipeline import generate_pipeline
+
+            ex = case.experiment
+            code = generate_pipeline(ex.controller, ex.hardware, ex.config.Ts, float32=args.float32, source=source)
+        else:
+            code = generate(case.experiment.controller, float32=args.float32, source=source)
         files = write_code(code, args.out, force=args.force)
     except ValueError as exc:
         raise ValueError(f"codegen: {exc}") from None
     print(f"codegen: {code.description}, {'float' if code.float32 else 'double'}, case {case.label!r}:")
     for f in files:
         print(f"  {f}")
-    print(f"build: make -C {args.out}   (example_main; 'make lib' for a shared library, 'make arm' for a Cortex-M4F)")
+    print(f"build: make -C {args.out}   (example_main; 'make lib' for a shared library, 'make arm' for a Cortex-M4F"
+          + ("; 'make pipeline' for pipeline_main, 'make arm-pipeline' for the pipeline's Cortex-M4F objects)"
+             if getattr(args, "pipeline", False) else ")"))
     return 0
