@@ -308,3 +308,45 @@ def test_cli_pipeline_refuses_the_tachometer(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("tvsmc: error: codegen: hardware.sensor = 'encoder' (EncoderSensor) "
                                                "with velocity = 'tachometer' has no on-target code")
+
+
+# ---------------------------------------------------------------------- Cortex-M4F on QEMU
+M4_ROWS = 400      # periods replayed on the emulated board
+#: QEMU's float pipeline against the host float pipeline, relative to each output's largest value (see the test)
+M4_RTOL = 1e-5
+
+
+def _m4_parse(out, n):
+    words = out.view(np.uint32)
+    got = {name: words[:, i * n:(i + 1) * n].view(np.float32).astype(float) for i, name in
+           enumerate(("qm", "qdm", "u_cmd", "code", "u_dac"))}
+    got["code"] = words[:, 3 * n:4 * n].view(np.int32).astype(float)
+    return got
+
+
+@pytest.mark.skipif(not ARM_GCC, reason="arm-none-eabi-gcc is not installed")
+@pytest.mark.parametrize("kind", ["differentiator", "observer"])
+def test_m4_pipeline_on_qemu_equals_the_host_float_build(cases, kind, tmp_path):
+    from tvsmc.codegen.m4 import qemu_available, run_m4
+    from tvsmc.codegen.pipeline import build_m4_pipeline_replay, pipeline_arm_size
+
+    ex, res, code, host, _ = cases("two_link", kind, float32=True)
+    src = tmp_path / "src"
+    write_code(code, src)
+    size = pipeline_arm_size(src, tmp_path / "obj")
+    assert size["total"] <= 8192 and not [s for s in size["undefined"] if s.startswith("__aeabi_d")]
+    if not qemu_available():
+        pytest.skip("qemu-system-arm is not installed (Debian: qemu-system-arm; .ci/run installs it)")
+    q_d, qd_d, qdd_d = (a[:M4_ROWS] for a in ex.reference.sample(res.t))
+    elf = build_m4_pipeline_replay(src, ex.config.q0, counts_of(ex, res)[:M4_ROWS], q_d, qd_d, qdd_d, tmp_path / "m4")
+    got = _m4_parse(run_m4(elf).out, code.n)
+    # both builds -ffp-contract=off: they differ only where newlib's sinf / cosf / expf / logf round differently
+    # from glibc's (an ulp each; the differentiators' signed powers are expf(a logf|e|)), which the estimator's
+    # state carries on. Measured over these 400 periods: angles and DAC codes identical, rate 6e-8 rad/s, command
+    # 5e-7 N m (a few float ulps). A code may move where the sign switch sees sigma within those ulps of 0.
+    assert np.array_equal(got["qm"], host["qm"][:M4_ROWS])
+    same = np.all(got["code"] == host["code"][:M4_ROWS], axis=1)
+    assert same.mean() >= 0.99
+    for name in ("qdm", "u_cmd", "u_dac"):
+        a, b = got[name][same], host[name][:M4_ROWS][same]
+        assert np.all(np.abs(a - b) <= M4_RTOL * np.abs(b).max(axis=0)), name

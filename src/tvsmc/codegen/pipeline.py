@@ -27,7 +27,8 @@ from .ctext import CPrecision
 from .generate import CCode, generate
 from .templates import ARM_FLAGS
 
-__all__ = ["PIPELINE_FILES", "MAX_APPLIED_DELAY", "generate_pipeline", "pipeline_rows", "pipeline_arm_size"]
+__all__ = ["PIPELINE_FILES", "MAX_APPLIED_DELAY", "generate_pipeline", "pipeline_rows", "pipeline_arm_size",
+           "build_m4_pipeline_replay", "M4_OUTPUTS"]
 
 #: The files :func:`generate_pipeline` adds to the controller's.
 PIPELINE_FILES = ("tvsmc_pipeline.h", "tvsmc_pipeline.c", "pipeline_main.c")
@@ -350,3 +351,131 @@ def pipeline_arm_size(src_dir, out_dir) -> dict:
         undefined |= {ln.split()[-1] for ln in _run(["arm-none-eabi-nm", "-u", str(obj)]).splitlines() if ln}
     undefined -= {"tvsmc_controller_init", "tvsmc_controller_step"}
     return {**sizes, "total": sizes["pipeline"] + sizes["controller"], "undefined": tuple(sorted(undefined))}
+
+
+#: Outputs per period of the M4 replay, in order, each (N,): float bits, except ``code`` (int32 bits).
+M4_OUTPUTS = ("qm", "qdm", "u_cmd", "code", "u_dac")
+
+
+def _m4_driver(q0, counts, ref) -> str:
+    P = CPrecision(True)
+    rows = counts.shape[0]
+    cbody = ",\n".join("    {" + ", ".join(str(int(c)) for c in r) + "}" for r in counts)
+    rbody = ",\n".join("    {" + ", ".join(P.lit(v, f"ref[{k}][{j}]") for j, v in enumerate(r)) + "}"
+                        for k, r in enumerate(ref))
+    q0s = ", ".join(P.lit(v, "q0") for v in q0)
+    return f"""\
+/* Replay driver of the float pipeline on the Cortex-M4F: {rows} periods of recorded encoder counts and the
+ * reference; prints per period the hex bits of qm[N], qdm[N], u_cmd[N], code[N] (int32), u_dac[N]. */
+#include <stdint.h>
+#include <string.h>
+
+#include "tvsmc_pipeline.h"
+
+#define ROWS {rows}
+void semi_write0(const char *s);
+void tvsmc_mark(int k);
+
+static const tvsmc_real Q0[TVSMC_N] = {{{q0s}}};
+static const int32_t COUNTS[ROWS][TVSMC_N] = {{
+{cbody}
+}};
+static const tvsmc_real REF[ROWS][3 * TVSMC_N] = {{
+{rbody}
+}};
+
+__attribute__((noinline)) void tvsmc_mark(int k)
+{{
+    __asm__ volatile("" : : "r"(k) : "memory");
+}}
+
+static char *hex(char *p, uint32_t b)
+{{
+    static const char digits[] = "0123456789abcdef";
+    int i;
+    for (i = 7; i >= 0; --i) {{
+        *p++ = digits[(b >> (4 * i)) & 0xFu];
+    }}
+    *p++ = ' ';
+    return p;
+}}
+
+static char *hexf(char *p, tvsmc_real x)
+{{
+    uint32_t b;
+    memcpy(&b, &x, sizeof b);
+    return hex(p, b);
+}}
+
+int main(void)
+{{
+    static tvsmc_pipeline pipe;
+    int32_t code[TVSMC_N];
+    char line[9 * 5 * TVSMC_N + 2];
+    int k, i;
+    tvsmc_pipeline_init(&pipe, Q0);
+    for (k = 0; k < ROWS; ++k) {{
+        char *p = line;
+        int rc;
+        const tvsmc_real *r = REF[k];
+        tvsmc_mark(k);
+        rc = tvsmc_step(&pipe, COUNTS[k], r, r + TVSMC_N, r + 2 * TVSMC_N, code);
+        tvsmc_mark(-1);
+        if (rc != TVSMC_OK) {{
+            return 2;
+        }}
+        for (i = 0; i < TVSMC_N; ++i) {{
+            p = hexf(p, pipe.qm[i]);
+        }}
+        for (i = 0; i < TVSMC_N; ++i) {{
+            p = hexf(p, pipe.qdm[i]);
+        }}
+        for (i = 0; i < TVSMC_N; ++i) {{
+            p = hexf(p, pipe.u_cmd[i]);
+        }}
+        for (i = 0; i < TVSMC_N; ++i) {{
+            p = hex(p, (uint32_t)code[i]);
+        }}
+        for (i = 0; i < TVSMC_N; ++i) {{
+            p = hexf(p, pipe.u_dac[i]);
+        }}
+        *p++ = '\\n';
+        *p = '\\0';
+        semi_write0(line);
+    }}
+    return 0;
+}}
+"""
+
+
+def build_m4_pipeline_replay(src_dir, q0, counts, q_d, qd_d, qdd_d, out_dir) -> Path:
+    """Cross-compile the float pipeline of ``src_dir`` with a replay of the counts into an ELF for mps2-an386.
+
+    Parameters
+    ----------
+    src_dir : path
+        A float build of :func:`generate_pipeline` written by :func:`tvsmc.codegen.write_code`.
+    q0 : ndarray, shape (n,)
+    counts : ndarray of int, shape (K, n)
+    q_d, qd_d, qdd_d : ndarray, shape (K, n)
+    out_dir : path
+
+    Returns
+    -------
+    Path of the ELF; run it with :func:`tvsmc.codegen.m4.run_m4` (``tvsmc_mark`` brackets each ``tvsmc_step``).
+    """
+    from .build import _run
+    from .m4 import _LINKER, _STARTUP, ARM_CC, M4_FLAGS
+
+    src_dir, out_dir = Path(src_dir), Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    counts = np.asarray(counts)
+    ref = np.concatenate([np.asarray(a, dtype=float) for a in (q_d, qd_d, qdd_d)], axis=1)
+    (out_dir / "m4_pipeline_main.c").write_text(_m4_driver(np.asarray(q0, dtype=float), counts, ref))
+    (out_dir / "m4_startup.c").write_text(_STARTUP)
+    (out_dir / "mps2_an386.ld").write_text(_LINKER)
+    elf = out_dir / "pipeline_m4.elf"
+    _run([ARM_CC, *M4_FLAGS, f"-I{src_dir}", "-nostartfiles", "-Wl,--gc-sections", "-T", str(out_dir / "mps2_an386.ld"),
+          "-o", str(elf), str(out_dir / "m4_startup.c"), str(out_dir / "m4_pipeline_main.c"),
+          str(src_dir / "tvsmc_pipeline.c"), str(src_dir / "tvsmc_controller.c"), "-lm", "-lc"])
+    return elf
