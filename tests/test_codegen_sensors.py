@@ -32,7 +32,11 @@ from tvsmc.codegen.pipeline import generate_pipeline, pipeline_rows
 
 #: the sensor cases of the chattering study used here (two-link), and the filtering differentiator on the last
 TWO_LINK = {"difference": "12k/explicit/difference", "differentiator": "12k/explicit/differentiator",
-            "observer": "12k/explicit/observer", "filtering": "12k/explicit/differentiator"}
+            "observer": "12k/explicit/observer", "filtering": "12k/explicit/differentiator",
+            # the implicit (chattering-free) laws of issue 15: TVSMC with the differentiator (the study's case);
+            # conventional SMC and super-twisting (the designs of tests/test_implicit_loop.py) with the difference
+            "implicit-tvsmc": "12k/implicit/differentiator", "implicit-smc": "12k/explicit/difference",
+            "implicit-st": "12k/explicit/difference"}
 UR5 = ("difference", "differentiator")
 T_TWO_LINK = 0.3   # s: 3,663 periods at 12.2 kHz
 T_UR5 = 0.05       # s (the UR5 loop at its 12.2 kHz: 611 periods)
@@ -47,6 +51,14 @@ def _two_link_experiment(kind: str):
 
     scn, _ = load_chattering((resources.files("tvsmc.scenarios") / "chattering.toml").read_text())
     ex = scn.case(TWO_LINK[kind]).experiment
+    if kind in ("implicit-smc", "implicit-st"):
+        from tvsmc import ConventionalSMC, SuperTwistingSMC
+
+        arm = ex.controller.model
+        ctl = (ConventionalSMC(arm, lam=10.0, K=[0.1, 0.02], D=[0.1, 0.02], P={"m_p": 0.1}, switching="sign",
+                               discretisation="implicit") if kind == "implicit-smc" else
+               SuperTwistingSMC(arm, c=10.0, k1=15.0, k2=150.0, discretisation="implicit"))
+        ex = dataclasses.replace(ex, controller=ctl)
     if kind == "filtering":
         hw = ex.hardware
         ex = dataclasses.replace(ex, hardware=Hardware(FilteringDifferentiator(order=2, filtering_order=1, L=1e4),
@@ -172,7 +184,12 @@ def test_ur5_pipeline_equals_the_loop(cases, kind):
 #: float pipeline against the double pipeline on the same counts: max |sigma_float - sigma_double| per sensor [rad/s]
 #: (measured 1.4e-3 difference: one float ulp of the angle over Ts; 3.3e-4 differentiator; 6.0e-3 filtering; 6.3e-2
 #: observer, which integrates the torque of its own float pipeline's codes, so the sign switch's flips feed back)
-FLOAT_SIGMA = {"difference": 2e-3, "differentiator": 2e-3, "filtering": 1e-2, "observer": 0.1}
+FLOAT_SIGMA = {"difference": 2e-3, "differentiator": 2e-3, "filtering": 1e-2, "observer": 0.1,
+               "implicit-tvsmc": 2e-2, "implicit-smc": 2e-3, "implicit-st": 2e-3}
+#: implicit laws: float against double applied torque, max per joint [N m] (measured 0.48 / 0.25 TVSMC with the
+#: differentiator: within its switching amplitude 2 gamma; SMC and super-twisting with the difference velocity:
+#: at most 1 DAC step, 1.9e-3 / 1.4e-3 and 1.9e-3 / 4.7e-4)
+FLOAT_IMPLICIT_DU = {"implicit-tvsmc": (1.0, 0.5), "implicit-smc": (4e-3, 3e-3), "implicit-st": (4e-3, 1e-3)}
 
 
 @pytest.mark.parametrize("kind", list(TWO_LINK))
@@ -181,13 +198,21 @@ def test_float_pipeline_within_the_stated_bound(cases, kind):
     _, _, _, gf, _ = cases("two_link", kind, float32=True)
     # the angle q(0) + count delta rounded to float: within one float ulp of pi/2 (|q| < 2 here)
     assert np.abs(gf["qm"] - gd["qm"]).max() <= 2.0 ** -23 * 2
-    si = list(ex.controller.diag_names).index("sigma")
+    names = list(ex.controller.diag_names)
+    si = names.index("sigma") if "sigma" in names else names.index("s")
     sd, sf = gd["diag"][:, si, :], gf["diag"][:, si, :]
     assert np.abs(sf - sd).max() <= FLOAT_SIGMA[kind]
     # a DAC code moves by more than its rounding (one code, plus one for the float command's rounding) only where
     # the sign switch flipped: the two builds' sigma on either side of 0 (sign law of the chattering study); the
     # observer's rate also differs by up to FLOAT_SIGMA, which moves H p_hat by a few codes (measured 4)
     dc = np.abs(gf["code"] - gd["code"])
+    if kind.startswith("implicit"):
+        # the implicit switch is a projection with the slope M_hat / (h gamma) inside [-1, 1] (h = Ts: ~1e4 N m per
+        # rad/s of sigma), so a float rounding of sigma moves the code anywhere within the switching amplitude
+        # 2 gamma; stated: the applied torques differ by at most that amplitude, measured below
+        du = np.abs(gf["u_dac"] - gd["u_dac"]).max(axis=0)
+        assert np.all(du <= FLOAT_IMPLICIT_DU[kind]), du
+        return
     flipped = np.sign(sf) != np.sign(sd)
     assert np.all(dc[~flipped] <= (8 if kind == "observer" else 2)), dc[~flipped].max()
     assert (dc > 0).mean() < (0.6 if kind == "observer" else 0.06)
@@ -350,3 +375,18 @@ def test_m4_pipeline_on_qemu_equals_the_host_float_build(cases, kind, tmp_path):
     for name in ("qdm", "u_cmd", "u_dac"):
         a, b = got[name][same], host[name][:M4_ROWS][same]
         assert np.all(np.abs(a - b) <= M4_RTOL * np.abs(b).max(axis=0)), name
+
+
+def test_implicit_law_on_a_tree_is_refused_by_name():
+    from tvsmc import ConventionalSMC
+    from tvsmc.codegen import generate
+    from tvsmc.plants.rigid_tree import RigidTree
+
+    n = 2
+    body = np.array([1.0, 0.1, 0.0, 0.0, 0.02, 0.0, 0.02, 0.0, 0.0, 0.02])
+    tree = RigidTree(("j0", "j1"), ("link0", "link1"), (-1, 0), ("revolute",) * n, np.tile([0.0, 0.0, 1.0], (n, 1)),
+                     np.tile(np.eye(3), (n, 1, 1)), np.tile([0.2, 0.0, 0.0], (n, 1)), np.tile(body, (n, 1)))
+    with pytest.raises(ValueError, match=r"^controller.discretisation = 'implicit' on controller.model = RigidTree "
+                                         r"\(compiled model RigidTreeModel\) has no C emitter"):
+        generate(ConventionalSMC(tree, discretisation="implicit"))
+    assert "switch_fn(diag[0][i]" in generate(ConventionalSMC(tree)).files["tvsmc_controller.c"]   # explicit: written

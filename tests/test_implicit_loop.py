@@ -124,8 +124,11 @@ def test_state_size_of_implicit_smc_matches_the_compiled_one():
     assert _law("smc", "explicit").init(0.0, Q0, z, (Q0, z, z)).shape == (0,)
 
 
-def test_codegen_refuses_the_implicit_law():
+def test_codegen_writes_the_implicit_switch_not_the_explicit_one():
+    """codegen emits the implicit form (tvsmc.codegen.c_implicit; loop equality in tests/test_codegen_sensors.py)."""
     from tvsmc.codegen.generate import generate
 
-    with pytest.raises(ValueError, match="controller.discretisation = 'implicit' is not supported by codegen"):
-        generate(_law("tvsmc", "implicit"))
+    for kind in ("tvsmc", "smc"):
+        text = generate(_law(kind, "implicit")).files["tvsmc_controller.c"]
+        assert "implicit_switch_i(M_IMP" in text and "USE_SIGN" not in text
+    assert "implicit_super_twisting(s, state[1 + i], dt" in generate(_law("st", "implicit")).files["tvsmc_controller.c"]

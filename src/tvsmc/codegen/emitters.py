@@ -111,12 +111,14 @@ def _load() -> None:
     from .c_tree import rigid_tree_c
     from .c_two_link import two_link_c
 
-    register_law(GSMCModel, "gsmc", lambda ctl, model, plant, P: gsmc_c(ctl, plant, P))
-    register_law(SMCModel, "smc", c_laws.smc_c)
+    from .c_implicit import gsmc_implicit_c, smc_implicit_c, st_implicit_c, with_implicit
+
+    register_law(GSMCModel, "gsmc", with_implicit(lambda ctl, model, plant, P: gsmc_c(ctl, plant, P), gsmc_implicit_c))
+    register_law(SMCModel, "smc", with_implicit(c_laws.smc_c, smc_implicit_c))
     register_law(TSMCModel, "terminal", c_laws.tsmc_c)
     register_law(NTSMCModel, "nonsingular_terminal", c_laws.ntsmc_c)
     register_law(FTSMCModel, "fast_terminal", c_laws.ftsmc_c)
-    register_law(STModel, "super_twisting", c_laws.st_c)
+    register_law(STModel, "super_twisting", with_implicit(c_laws.st_c, st_implicit_c))
     register_law(CTModel, "computed_torque", c_laws.ct_c)
     register_law(PDGModel, "pd_gravity", c_laws.pdg_c)
     register_plant(TwoLinkModel, "TwoLinkArm",

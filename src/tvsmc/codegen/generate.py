@@ -83,9 +83,6 @@ def generate(controller, *, float32: bool = False, source: str = "") -> CCode:
         A controller or plant model codegen does not support, or (float32) a constant outside
         the range of float.
     """
-    if getattr(controller, "discretisation", "explicit") != "explicit":
-        raise ValueError(f"controller.discretisation = {controller.discretisation!r} is not supported by codegen: "
-                         "the generated C has the explicit switch only")
     law, cmodel = law_emitter_for(controller)
     arm = getattr(controller, "model", None)
     plant_emit, pmodel = plant_emitter_for(arm)
