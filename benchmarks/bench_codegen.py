@@ -16,6 +16,8 @@
     execution log) and the estimated cycles at CPI_ESTIMATE cycles per instruction against a
     1 kHz loop at 168 MHz. Targets: two-link <= 8 KB any law, UR5 GSMC <= 32 KB, UR5 GSMC
     host step <= 2 us, UR5 estimated cycles <= 50 % of 168,000.
+(e) The on-target pipeline (tvsmc codegen --pipeline: encoder counts -> sensor estimator -> law ->
+    DAC codes in one tvsmc_step) per sensor x arm: benchmarks/bench_pipeline.py.
 
     PYTHONPATH=src python benchmarks/bench_codegen.py            # about 30 s
     PYTHONPATH=src python benchmarks/bench_codegen.py --quick    # fewer repeats
@@ -280,6 +282,9 @@ def main() -> None:
         if not args.laws_only:
             parts_abc(work, N, repeats)
         laws_table(work, N, repeats, args.quick)
+        from bench_pipeline import pipeline_table   # part (e), benchmarks/bench_pipeline.py
+
+        pipeline_table(work, N // 10, repeats, args.quick)
     print(f"\nload average {os.getloadavg()[0]:.2f}")
 
 
