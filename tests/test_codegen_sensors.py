@@ -167,7 +167,7 @@ def _check_bitwise(ex, res, got, law_rtol=0.0):
 @pytest.mark.parametrize("kind", list(TWO_LINK))
 def test_two_link_pipeline_equals_the_loop_bit_for_bit(cases, kind):
     ex, res, code, got, _ = cases("two_link", kind)
-    assert res.t.size == int(round(T_TWO_LINK / ex.config.Ts)) + 1 or res.t.size >= int(T_TWO_LINK / ex.config.Ts)
+    assert res.t.size >= int(T_TWO_LINK / ex.config.Ts)   # the whole run, every period
     # the estimators do move: the rates are not the trivial zero of a sensor that never updates
     assert np.abs(res.qd_meas).max() > 0.5
     _check_bitwise(ex, res, got)
@@ -272,6 +272,14 @@ def test_sensors_without_on_target_code_are_refused_by_name(sensor, match):
          "exact": LevantDifferentiator(counts_per_rev=None), "custom": Custom()}[sensor]
     with pytest.raises(ValueError, match="^" + match):
         generate_pipeline(_paper_controller(), Hardware.paper(sensor=s), 1e-3)
+
+
+def test_every_registered_sensor_has_an_emitter_entry():
+    """A sensor that lands in the registry must get an on-target emitter or an explicit refusal in c_sensors."""
+    from tvsmc._registry import components
+    from tvsmc.codegen.c_sensors import SENSOR_EMITTERS
+
+    assert set(components("sensor")) == set(SENSOR_EMITTERS), set(components("sensor")) ^ set(SENSOR_EMITTERS)
 
 
 def test_actuator_without_dac_and_bad_period_are_refused():
