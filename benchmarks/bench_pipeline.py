@@ -2,7 +2,7 @@
 
 Part (e) of bench_codegen.py (also runnable alone). For each sensor x law x arm case (the
 chattering study's two-link cases, the filtering differentiator, the implicit TVSMC; the UR5's
-TVSMC with the difference velocity and the differentiator):
+TVSMC with the difference velocity, the differentiator and the observer):
 
 * M4F .text of the float pipeline (``tvsmc_pipeline.o`` + ``tvsmc_controller.o``, -O2);
 * host double ``tvsmc_step`` (counts in, DAC codes out): CPU ns per step, median of REPEATS runs
@@ -127,7 +127,7 @@ def _cases():
            for k in ("difference", "differentiator", "filtering", "observer")]
     out.append(("two-link", "TVSMC implicit + differentiator", t._two_link_experiment("implicit-tvsmc")))
     try:
-        for k in ("difference", "differentiator"):
+        for k in ("difference", "differentiator", "observer"):
             out.append(("UR5", f"TVSMC + {k}", t._ur5_experiment(k)))
     except BaseException as exc:   # pytest.skip (the urdf extra is missing) is a BaseException
         print(f"    UR5: skipped ({exc})")

@@ -3,15 +3,17 @@
 Designs: the built-in ``chattering`` study (the paper's arm and hardware, one period of
 computation delay, TVSMC with the sign switch; its difference, differentiator and observer
 cases; the filtering differentiator on the differentiator case) and ``compare_ur5`` (UR5,
-16-bit encoders and DAC; TVSMC with the difference velocity and the differentiator).
+16-bit encoders and DAC; TVSMC with the difference velocity, the differentiator and the observer).
 
 * In the loop: the numba simulator runs the case (every period recorded); the raw encoder
   counts of the recorded true angles (round((q - q(0)) / delta), tvsmc.hardware.encoder) and the
   reference are replayed through the generated ``tvsmc_step`` (``pipeline_main``); its measured
   angle and rate, command, diagnostics and DAC torque equal the loop's ``q_meas``, ``qd_meas``,
   ``u_cmd``, diagnostics and applied ``u`` (d periods later, the delay) bit for bit on the
-  two-link arm; on the UR5 the sensor outputs are bitwise and the law's to 1e-12 relative (the
-  numba tree kernels reassociate; tests/test_codegen_laws.py).
+  two-link arm; on the UR5 the angles and the difference / differentiator rates are bitwise,
+  the observer's rate and the law's command to 1e-12 relative (the numba tree kernels
+  reassociate, tests/test_codegen_laws.py; the observer's M(q) is the RNEA's columns in C, the
+  CRBA in numba).
 * Float build on the same counts within the stated bounds; strict warnings; ASan/UBSan replay;
   the Cortex-M4F build on QEMU against the host float build.
 * Refusals by name: the tachometer, the true rate, exact angles, a law without DAC limits.
@@ -37,10 +39,11 @@ TWO_LINK = {"difference": "12k/explicit/difference", "differentiator": "12k/expl
             # conventional SMC and super-twisting (the designs of tests/test_implicit_loop.py) with the difference
             "implicit-tvsmc": "12k/implicit/differentiator", "implicit-smc": "12k/explicit/difference",
             "implicit-st": "12k/explicit/difference"}
-UR5 = ("difference", "differentiator")
+UR5 = ("difference", "differentiator", "observer")
 T_TWO_LINK = 0.3   # s: 3,663 periods at 12.2 kHz
 T_UR5 = 0.05       # s (the UR5 loop at its 12.2 kHz: 611 periods)
 LAW_RTOL_UR5 = 1e-12
+RATE_RTOL_UR5_OBSERVER = 1e-12   # measured 1.1e-15 relative
 ARM_GCC = shutil.which("arm-none-eabi-gcc") is not None
 
 
@@ -80,8 +83,11 @@ def _ur5_experiment(kind: str):
     except metadata.PackageNotFoundError:
         pytest.skip("example-robot-data is not installed (pip install tvsmc[urdf])")
     ex = load_scenario(str(resources.files("tvsmc.scenarios") / "compare_ur5.toml")).case("TVSMC").experiment
-    sensor = (EncoderSensor(65536, "difference") if kind == "difference"
-              else LevantDifferentiator(65536, order=2, L=1e3))
+    from tvsmc.hardware.observer import VelocityObserver
+
+    sensor = {"difference": lambda: EncoderSensor(65536, "difference"),
+              "differentiator": lambda: LevantDifferentiator(65536, order=2, L=1e3),
+              "observer": lambda: VelocityObserver(ex.controller.model, 65536)}[kind]()
     hw = ex.hardware
     return dataclasses.replace(ex, hardware=Hardware(sensor, hw.actuator, hw.delay, hw.disturbance),
                                config=dataclasses.replace(ex.config, record_every=1, T=T_UR5))
@@ -139,11 +145,15 @@ def _lsb(ex, res):
     return m.limit * m.dac
 
 
-def _check_bitwise(ex, res, got, law_rtol=0.0):
+def _check_bitwise(ex, res, got, law_rtol=0.0, rate_rtol=0.0):
     K = res.t.size
     assert got["qm"].shape[0] == K
     assert np.array_equal(got["qm"], res.q_meas)
-    assert np.array_equal(got["qdm"], res.qd_meas), np.abs(got["qdm"] - res.qd_meas).max()
+    if rate_rtol == 0.0:
+        assert np.array_equal(got["qdm"], res.qd_meas), np.abs(got["qdm"] - res.qd_meas).max()
+    else:
+        err = np.abs(got["qdm"] - res.qd_meas) / np.abs(res.qd_meas).max(axis=0)
+        assert err.max() <= rate_rtol
     diag = np.stack([res.diagnostics[name] for name in ex.controller.diag_names], axis=1)
     d = _delay(ex)
     if law_rtol == 0.0:
@@ -177,7 +187,8 @@ def test_two_link_pipeline_equals_the_loop_bit_for_bit(cases, kind):
 def test_ur5_pipeline_equals_the_loop(cases, kind):
     ex, res, code, got, _ = cases("ur5", kind)
     assert np.abs(res.qd_meas).max() > 0.05
-    _check_bitwise(ex, res, got, law_rtol=LAW_RTOL_UR5)
+    # the observer's M(q): the RNEA's columns in C, the CRBA in numba (both Cholesky): equal to rounding
+    _check_bitwise(ex, res, got, law_rtol=LAW_RTOL_UR5, rate_rtol=RATE_RTOL_UR5_OBSERVER if kind == "observer" else 0.0)
 
 
 # ---------------------------------------------------------------------- float build
@@ -219,12 +230,16 @@ def test_float_pipeline_within_the_stated_bound(cases, kind):
 
 
 # ---------------------------------------------------------------------- sanitizers, warnings
-@pytest.mark.parametrize("arm,kind", [("two_link", k) for k in TWO_LINK] + [("ur5", "differentiator")])
+@pytest.mark.parametrize("arm,kind", [("two_link", k) for k in TWO_LINK] + [("ur5", "differentiator"),
+                                                                              ("ur5", "observer")])
 def test_sanitizer_replay_of_the_whole_run(cases, arm, kind):
     """ASan + UBSan (no recovery) build of pipeline_main over the recorded run: no report, the loop's outputs."""
     ex, res, code, got, err = cases(arm, kind, flags=("-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"))
     assert "runtime error" not in err and "AddressSanitizer" not in err
-    _check_bitwise(ex, res, got, law_rtol=0.0 if arm == "two_link" else LAW_RTOL_UR5)
+    if arm == "two_link":
+        _check_bitwise(ex, res, got)
+    else:
+        _check_bitwise(ex, res, got, LAW_RTOL_UR5, RATE_RTOL_UR5_OBSERVER if kind == "observer" else 0.0)
 
 
 def test_strict_warnings_and_only_freestanding_headers(cases):
@@ -294,22 +309,6 @@ def test_actuator_without_dac_and_bad_period_are_refused():
         generate_pipeline(_paper_controller(), Hardware.paper(sensor=sensor, dac_bits=None), 1e-3)
     with pytest.raises(ValueError, match=r"^Ts = 0.0 is invalid"):
         generate_pipeline(_paper_controller(), Hardware.paper(sensor=sensor), 0.0)
-
-
-def test_observer_on_a_tree_is_refused_by_name():
-    from tvsmc import ComputedTorque
-    from tvsmc.hardware import Hardware
-    from tvsmc.hardware.observer import VelocityObserver
-    from tvsmc.plants.rigid_tree import RigidTree
-
-    n = 2
-    body = np.array([1.0, 0.1, 0.0, 0.0, 0.02, 0.0, 0.02, 0.0, 0.0, 0.02])
-    tree = RigidTree(("j0", "j1"), ("link0", "link1"), (-1, 0), ("revolute",) * n, np.tile([0.0, 0.0, 1.0], (n, 1)),
-                     np.tile(np.eye(3), (n, 1, 1)), np.tile([0.2, 0.0, 0.0], (n, 1)), np.tile(body, (n, 1)))
-    hw = Hardware.paper(sensor=VelocityObserver(tree))
-    with pytest.raises(ValueError, match=r"^hardware.sensor = 'observer' \(VelocityObserver\) on the model RigidTree "
-                                         r"\(compiled model RigidTreeModel\) has no on-target C"):
-        generate_pipeline(ComputedTorque(tree), hw, 1e-3)
 
 
 # ---------------------------------------------------------------------- command line

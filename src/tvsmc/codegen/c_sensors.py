@@ -13,7 +13,7 @@ sensor (``[hardware.sensor] type``)     mirrors                                 
                                         levant_measure` (``hd_step``)
 ``filtering_differentiator``            :func:`~tvsmc.hardware.filtering_             q(0), w_1 .. w_nf,
                                         differentiator.filtering_measure`             z_0 .. z_n
-``observer`` (two-link model)           :func:`~tvsmc.hardware.observer.              q(0), q_hat, qd_hat,
+``observer`` (two-link or tree model)   :func:`~tvsmc.hardware.observer.              q(0), q_hat, qd_hat,
                                         observer_measure` (``hgo_step``)              y[k-1], phi
 =====================================  ============================================  =================
 
@@ -29,8 +29,9 @@ Refused by name (no on-target code): the pulse-timing tachometer (``velocity = "
 an analogue/timer device that times encoder edges between the samples in hardware; its reading
 is an input of the controller, not code on the target), the true rate (``velocity = "ideal"``:
 not a measurement), exact angles (``counts_per_rev = false``: the target reads counts), the
-observer on a URDF tree (its forward dynamics, CRBA + Cholesky, has no C emitter), and any
-other sensor class.
+observer on a model other than the two-link arm or a rigid tree, and any other sensor class.
+The observer's forward dynamics on a tree: M(q) column by column by the tree's RNEA in C (zero
+velocities and base acceleration, v' = e_j), the bias by the RNEA, then tree_accel's Cholesky.
 
 The DAC (:func:`dac_c`) mirrors :func:`tvsmc.hardware.dac._apply`: clip to +-limit, code =
 floor(u / lsb + 1/2) clipped to [-2^(b-1), 2^(b-1) - 1], applied torque code lsb.
@@ -265,18 +266,114 @@ static void observer_accel(const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSM
     return consts, fn
 
 
+def _observer_accel_tree(sensor, plant_model, P: CPrecision) -> tuple[str, str]:
+    """Constants and ``observer_accel`` of a tree: the bias C q' + g and M(q) by the tree's RNEA in C, Cholesky.
+
+    tree_accel (numba) forms M by the CRBA; here column j of M is the RNEA of the placed tree
+    with zero velocities, zero base acceleration (no gravity) and v' = e_j (M e_j exactly,
+    without a subtraction of g), and the bias is the RNEA with v = q', v' = 0. Then the same
+    in-place Cholesky factorisation and the two triangular solves as tree_accel. Equal to the
+    numba route to rounding (the tree kernels reassociate anyway).
+    """
+    from .c_tree import rigid_tree_c
+
+    pc = rigid_tree_c(plant_model, sensor.model, P)
+    zero = P.lit(0.0)
+    fn = pc.constants + "\n" + pc.code(("inverse_dynamics",)) + f"""
+/* The observer model's forward dynamics q'' = M^-1 (tau - C(q, q') q' - g(q)) of the tree (tree_accel:
+   Cholesky M = L L^T, then L y = tau - bias, L^T x = y). */
+static void observer_accel(const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSMC_N], const tvsmc_real tau[TVSMC_N],
+                           tvsmc_real out[TVSMC_N])
+{{
+    tvsmc_real R[TVSMC_N][9], p[TVSMC_N][3], Z[TVSMC_N][6], AR[TVSMC_N][6], L[TVSMC_N][TVSMC_N], col[TVSMC_N];
+    tvsmc_real zero_v[TVSMC_N];
+    int i, j, k;
+    for (i = 0; i < TVSMC_N; ++i) {{
+        zero_v[i] = {zero};
+        for (k = 0; k < 6; ++k) {{
+            Z[i][k] = {zero};
+        }}
+    }}
+    plant_inverse_dynamics(q, qd, qd, zero_v, out);  /* C(q, q') q' + g(q) */
+    for (i = 0; i < TVSMC_N; ++i) {{
+        out[i] = tau[i] - out[i];
+    }}
+    tree_placements(q, R, p);
+    for (j = 0; j < TVSMC_N; ++j) {{  /* column j of M: accelerations of v' = e_j from a resting base */
+        for (i = 0; i < TVSMC_N; ++i) {{
+            const int lam = TREE_PARENT[i];
+            tvsmc_real s[6];
+            if (lam < 0) {{
+                for (k = 0; k < 6; ++k) {{
+                    AR[i][k] = {zero};
+                }}
+            }} else {{
+                motion_to_child(R[i], p[i], AR[lam], AR[i]);
+            }}
+            if (i == j) {{
+                joint_axis(i, s);
+                for (k = 0; k < 6; ++k) {{
+                    AR[i][k] += s[k];
+                }}
+            }}
+        }}
+        tree_rnea_placed(R, p, Z, Z, AR, col);
+        for (i = 0; i < TVSMC_N; ++i) {{
+            L[i][j] = col[i];
+        }}
+    }}
+    for (j = 0; j < TVSMC_N; ++j) {{  /* in-place Cholesky (lower triangle), as tree_accel */
+        tvsmc_real d = L[j][j];
+        for (k = 0; k < j; ++k) {{
+            d -= L[j][k] * L[j][k];
+        }}
+        d = {P.fn('sqrt')}(d);
+        L[j][j] = d;
+        for (i = j + 1; i < TVSMC_N; ++i) {{
+            tvsmc_real s = L[i][j];
+            for (k = 0; k < j; ++k) {{
+                s -= L[i][k] * L[j][k];
+            }}
+            L[i][j] = s / d;
+        }}
+    }}
+    for (i = 0; i < TVSMC_N; ++i) {{
+        tvsmc_real s = out[i];
+        for (k = 0; k < i; ++k) {{
+            s -= L[i][k] * out[k];
+        }}
+        out[i] = s / L[i][i];
+    }}
+    for (i = TVSMC_N - 1; i >= 0; --i) {{
+        tvsmc_real s = out[i];
+        for (k = i + 1; k < TVSMC_N; ++k) {{
+            s -= L[k][i] * out[k];
+        }}
+        out[i] = s / L[i][i];
+    }}
+}}
+"""
+    return "", fn
+
+
 def _observer(sensor, model, n: int, Ts: float, P: CPrecision) -> SensorC:
     from ..hardware.observer import N_COEF, hgo_coefficients
+    from ..plants.rigid_tree import RigidTreeModel
     from ..plants.two_link import TwoLinkModel
 
-    if type(model.plant) is not TwoLinkModel:
+    if type(model.plant) is TwoLinkModel:
+        accel_consts, accel = _observer_accel_two_link(model.plant, P)
+        on = "the two-link model"
+    elif type(model.plant) is RigidTreeModel:
+        accel_consts, accel = _observer_accel_tree(sensor, model.plant, P)
+        on = f"the {n}-joint tree model (RNEA columns + Cholesky)"
+    else:
         _refuse(sensor, f"on the model {type(sensor.model).__name__} (compiled model {type(model.plant).__name__}) "
-                        "has no on-target C: the observer integrates the model's forward dynamics, and codegen writes "
-                        "them (Cramer's rule) for the two-link arm only (a tree's CRBA + Cholesky has no C emitter)")
+                        "has no on-target C: the observer integrates the model's forward dynamics, which codegen "
+                        "writes for the two-link arm and rigid trees")
     coef = np.zeros((n, N_COEF))
     for i in range(n):
         hgo_coefficients(float(model.eps[i]), float(Ts), coef[i])   # the component's own compiled function, at Ts
-    accel_consts, accel = _observer_accel_two_link(model.plant, P)
     consts = "\n".join([
         _delta(sensor, model, P),
         _table2(P, "OBS_COEF", coef, "per joint: exp(F T) (row major), G0 Gy, G0 Gphi, G1 Gy of the exact "
@@ -319,8 +416,7 @@ def _observer(sensor, model, n: int, Ts: float, P: CPrecision) -> SensorC:
     }}
 """
     return SensorC("observer", 5 * n, "rows q(0), q_hat, qd_hat, y[k-1], phi (n each)", consts, accel, init, body, True,
-                   "high-gain velocity observer (Khalil and Praly 2014) on the two-link model, exact discretisation "
-                   "over Ts")
+                   f"high-gain velocity observer (Khalil and Praly 2014) on {on}, exact discretisation over Ts")
 
 
 def _encoder(sensor, model, n: int, Ts: float, P: CPrecision) -> SensorC:
@@ -367,7 +463,7 @@ SENSOR_EMITTERS = {
 def supported_sensors() -> tuple:
     """The sensors with on-target C (``encoder`` with velocity = 'difference' only)."""
     return ("'encoder' (velocity = 'difference')", "'differentiator'", "'filtering_differentiator'",
-            "'observer' (two-link model)")
+            "'observer' (two-link or tree model)")
 
 
 def sensor_c(sensor, n: int, Ts: float, P: CPrecision) -> SensorC:
