@@ -271,7 +271,8 @@ def _observer_accel_tree(sensor, plant_model, P: CPrecision) -> tuple[str, str]:
 
     tree_accel (numba) forms M by the CRBA; here column j of M is the RNEA of the placed tree
     with zero velocities, zero base acceleration (no gravity) and v' = e_j (M e_j exactly,
-    without a subtraction of g), and the bias is the RNEA with v = q', v' = 0. Then the same
+    without a subtraction of g; only the subtree of joint j moves, and with zero velocities the
+    body forces are I_i a_i), and the bias is the RNEA with v = q', v' = 0. Then the same
     in-place Cholesky factorisation and the two triangular solves as tree_accel. Equal to the
     numba route to rounding (the tree kernels reassociate anyway).
     """
@@ -285,41 +286,62 @@ def _observer_accel_tree(sensor, plant_model, P: CPrecision) -> tuple[str, str]:
 static void observer_accel(const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSMC_N], const tvsmc_real tau[TVSMC_N],
                            tvsmc_real out[TVSMC_N])
 {{
-    tvsmc_real R[TVSMC_N][9], p[TVSMC_N][3], Z[TVSMC_N][6], AR[TVSMC_N][6], L[TVSMC_N][TVSMC_N], col[TVSMC_N];
+    tvsmc_real R[TVSMC_N][9], p[TVSMC_N][3], AR[TVSMC_N][6], F[TVSMC_N][6], L[TVSMC_N][TVSMC_N], ax[6];
     tvsmc_real zero_v[TVSMC_N];
+    int moving[TVSMC_N];
     int i, j, k;
     for (i = 0; i < TVSMC_N; ++i) {{
         zero_v[i] = {zero};
-        for (k = 0; k < 6; ++k) {{
-            Z[i][k] = {zero};
-        }}
     }}
     plant_inverse_dynamics(q, qd, qd, zero_v, out);  /* C(q, q') q' + g(q) */
     for (i = 0; i < TVSMC_N; ++i) {{
         out[i] = tau[i] - out[i];
     }}
     tree_placements(q, R, p);
-    for (j = 0; j < TVSMC_N; ++j) {{  /* column j of M: accelerations of v' = e_j from a resting base */
+    for (j = 0; j < TVSMC_N; ++j) {{
+        /* column j of M: the RNEA of the placed tree at rest with no gravity and v' = e_j, where only the
+           subtree of joint j accelerates (a[i] = X a[parent] + s_i [i = j]) and f_i = I_i a_i */
         for (i = 0; i < TVSMC_N; ++i) {{
             const int lam = TREE_PARENT[i];
-            tvsmc_real s[6];
-            if (lam < 0) {{
+            moving[i] = i == j || (lam >= 0 && moving[lam]);
+            if (!moving[i]) {{
                 for (k = 0; k < 6; ++k) {{
-                    AR[i][k] = {zero};
+                    F[i][k] = {zero};
+                }}
+                continue;
+            }}
+            if (i == j) {{
+                joint_axis(i, ax);
+                if (lam >= 0 && moving[lam]) {{
+                    motion_to_child(R[i], p[i], AR[lam], AR[i]);
+                    for (k = 0; k < 6; ++k) {{
+                        AR[i][k] += ax[k];
+                    }}
+                }} else {{
+                    for (k = 0; k < 6; ++k) {{
+                        AR[i][k] = ax[k];
+                    }}
                 }}
             }} else {{
                 motion_to_child(R[i], p[i], AR[lam], AR[i]);
             }}
-            if (i == j) {{
-                joint_axis(i, s);
+            inertia_apply(i, AR[i], F[i]);
+        }}
+        for (i = TVSMC_N - 1; i >= 0; --i) {{  /* backward pass: tau_i = s_i . (f of the subtree) */
+            const int lam = TREE_PARENT[i];
+            tvsmc_real acc = {zero};
+            joint_axis(i, ax);
+            for (k = 0; k < 6; ++k) {{
+                acc += ax[k] * F[i][k];
+            }}
+            L[i][j] = acc;
+            if (lam >= 0) {{
+                tvsmc_real f[6];
+                force_to_parent(R[i], p[i], F[i], f);
                 for (k = 0; k < 6; ++k) {{
-                    AR[i][k] += s[k];
+                    F[lam][k] += f[k];
                 }}
             }}
-        }}
-        tree_rnea_placed(R, p, Z, Z, AR, col);
-        for (i = 0; i < TVSMC_N; ++i) {{
-            L[i][j] = col[i];
         }}
     }}
     for (j = 0; j < TVSMC_N; ++j) {{  /* in-place Cholesky (lower triangle), as tree_accel */
