@@ -2,9 +2,10 @@
 
 Khalil and Praly (2014): with an exact model the estimation error decays like exp(-t/eps)
 (double pole -1/eps here); a measurement noise of size mu leaves O(mu / eps) in the velocity
-estimate. Checked here against independent routes: the discretisation against scipy's
-solve_ivp of the continuous observer over one period (same held inputs), the arm's true motion
-from solve_ivp of TwoLinkArm.accel (NumPy route), fitted log-log slopes with stated tolerances.
+estimate. Checked here against independent routes: the discretisation against the matrix
+exponential of the continuous observer over one period (same held inputs) and scipy's Radau; the
+arm's true motion from solve_ivp of TwoLinkArm.accel (NumPy route); fitted log-log slopes with
+stated tolerances.
 The observer's update is driven from Python here (phi from the NumPy arm); in the loop the
 sensor computes phi with the compiled plant.
 """
@@ -16,16 +17,47 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
+from scipy.linalg import expm
 
 from tvsmc import TwoLinkArm
 from tvsmc.hardware.observer import N_COEF, hgo_coefficients, hgo_step
 
 
-@given(eps=st.floats(1e-4, 0.1), T=st.floats(1e-5, 0.05), x=st.lists(st.floats(-5, 5), min_size=5, max_size=5))
-def test_discretisation_is_the_exact_solution_over_one_period(eps, T, x):
-    q_hat, qd_hat, y_prev, y, phi = x
+def _exact_over_one_period(eps, T, q_hat, qd_hat, y_prev, y, phi):
+    """The continuous observer over one period with the held inputs, by the matrix exponential of
+    the augmented linear system (Van Loan 1978): w = (q_hat, qd_hat, 1, t), w' = M w, with the
+    first-order hold y(t) = y_prev + (y - y_prev) t / T. scipy's expm (Pade), not the closed form
+    of the code."""
+    a = 1.0 / eps
+    dy = (y - y_prev) / T
+    M = np.array([[-2.0 * a, 1.0, 2.0 * a * y_prev, 2.0 * a * dy],
+                  [-a * a, 0.0, phi + a * a * y_prev, a * a * dy],
+                  [0.0, 0.0, 0.0, 0.0],
+                  [0.0, 0.0, 1.0, 0.0]])
+    return (expm(M * T) @ np.array([q_hat, qd_hat, 1.0, 0.0]))[:2]
+
+
+def _check_one_period(eps, T, x, ref):
     coef = np.empty(N_COEF)
     hgo_coefficients(eps, T, coef)
+    got = np.array(hgo_step(coef, *x))
+    scale = 1.0 + np.abs(ref).max() + np.abs(x).max() * (1.0 + T / eps)
+    np.testing.assert_allclose(got, ref, rtol=1e-7, atol=1e-8 * scale)
+
+
+@given(eps=st.floats(1e-4, 0.1), T=st.floats(1e-5, 0.05), x=st.lists(st.floats(-5, 5), min_size=5, max_size=5))
+def test_discretisation_is_the_exact_solution_over_one_period(eps, T, x):
+    """Against the matrix exponential of the augmented system, for any eps, T and inputs."""
+    _check_one_period(eps, T, x, _exact_over_one_period(eps, T, *x))
+
+
+@pytest.mark.parametrize("eps,T,x", [(1e-3, 1 / 12200, (0.1, -0.4, 0.2, 0.25, 3.0)),
+                                     (0.02, 0.01, (-1.0, 2.0, 0.5, -0.5, -4.0)),
+                                     (1e-4, 1e-3, (4.0, 0.0, -3.0, 1.0, 0.7))])
+def test_discretisation_matches_an_ode_solver(eps, T, x):
+    """A third route for a few cases: scipy's Radau on the continuous observer (the expm route of
+    the property test is checked against it too, so both references agree)."""
+    q_hat, qd_hat, y_prev, y, phi = x
     a = 1.0 / eps
 
     def rhs(t, s):
@@ -33,9 +65,8 @@ def test_discretisation_is_the_exact_solution_over_one_period(eps, T, x):
         return [s[1] + 2.0 * a * (yt - s[0]), phi + a * a * (yt - s[0])]
 
     ref = solve_ivp(rhs, (0.0, T), [q_hat, qd_hat], method="Radau", rtol=1e-11, atol=1e-12).y[:, -1]
-    got = np.array(hgo_step(coef, q_hat, qd_hat, y_prev, y, phi))
-    scale = 1.0 + np.abs(ref).max() + np.abs(x).max() * (1.0 + a * T)
-    np.testing.assert_allclose(got, ref, rtol=1e-7, atol=1e-8 * scale)
+    _check_one_period(eps, T, x, ref)
+    np.testing.assert_allclose(_exact_over_one_period(eps, T, *x), ref, rtol=1e-7, atol=1e-8 * (1 + np.abs(ref).max()))
 
 
 ARM = TwoLinkArm(payload=0.2)
