@@ -23,7 +23,7 @@ Components defined outside the package register the same way (their module must 
 first, by the user's own code, ``tvsmc --plugin MODULE`` or an entry point of the group
 ``tvsmc.components`` of an installed distribution): :func:`lookup` never imports a module a
 scenario file names unless it is allowed explicitly. Their compiled code is cached keyed to
-their module's source (see :func:`external_sources`), so an edited plug-in never runs stale.
+their module's source (see :func:`tvsmc._jit.plugin_sources`), so an edited plug-in never runs stale.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from typing import Any, Callable
 from ._jit import OVERLOAD, is_model, note_plugin
 
 __all__ = ["Key", "param", "register", "define_role", "lookup", "components", "component_keys", "role_of",
-           "external_sources", "config_hooks", "ROLES", "ENTRY_POINT_GROUP"]
+           "config_hooks", "ROLES", "ENTRY_POINT_GROUP"]
 
 #: Entry-point group through which an installed distribution offers components.
 ENTRY_POINT_GROUP = "tvsmc.components"
@@ -305,12 +305,3 @@ def lookup(role: str, name, *, allow_import: tuple[str, ...] = (), where: str = 
     shown = name if isinstance(name, str) else repr(name)
     raise ValueError(f"{where} = {shown!r} is invalid: must be one of " + ", ".join(repr(k) for k in sorted(named))
                      + " (or 'module:Class' of a registered component)")
-
-
-# --------------------------------------------------------------------------- caches of plug-ins
-def external_sources(sig) -> tuple[tuple[str, str], ...]:
-    """(path, SHA-256 digest) of the source files of the plug-in components in a numba signature
-    (:func:`tvsmc._jit.plugin_sources`, which the package cache keys such code to)."""
-    from ._jit import plugin_sources
-
-    return plugin_sources(sig)
