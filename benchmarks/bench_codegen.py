@@ -282,10 +282,11 @@ def main() -> None:
         if not args.laws_only:
             parts_abc(work, N, repeats)
         laws_table(work, N, repeats, args.quick)
-        from bench_pipeline import pipeline_table   # part (e), benchmarks/bench_pipeline.py
-
-        pipeline_table(work, N // 10, repeats, args.quick)
     print(f"\nload average {os.getloadavg()[0]:.2f}")
+    from bench_pipeline import pipeline_table   # part (e), benchmarks/bench_pipeline.py
+
+    with tempfile.TemporaryDirectory(prefix="tvsmc_bench_pipeline_") as tmp:
+        pipeline_table(Path(tmp), N // 10, repeats, args.quick)
 
 
 def parts_abc(work: Path, N: int, repeats: int) -> None:
