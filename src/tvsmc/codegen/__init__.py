@@ -6,7 +6,9 @@
   command line);
 * :func:`build_shared` and :class:`CController`: the generated C compiled with the system
   compiler and run as the controller of :func:`tvsmc.simulate`, inside the compiled loop;
-* :func:`build_controller`: the two in one call.
+* :func:`build_controller`: the two in one call;
+* :func:`generate_pipeline`: the controller plus the on-target sensor estimator and DAC as one
+  ``tvsmc_step`` (encoder counts in, DAC codes out; ``tvsmc codegen --pipeline``).
 
 See docs/codegen.md.
 """
@@ -20,8 +22,9 @@ from .build import ArmSize, CompileError, CompilerNotFound, arm_object_size, bui
 from .ccontroller import CController, CModel
 from .emitters import supported
 from .generate import FILES, CCode, generate, write_code
+from .pipeline import PIPELINE_FILES, generate_pipeline
 
-__all__ = ["generate", "write_code", "CCode", "FILES", "supported", "build_shared", "build_controller",
+__all__ = ["generate", "generate_pipeline", "write_code", "CCode", "FILES", "PIPELINE_FILES", "supported", "build_shared", "build_controller",
            "CController", "CModel", "compile_c", "host_compiler", "arm_object_size", "ArmSize", "CompileError",
            "CompilerNotFound"]
 
