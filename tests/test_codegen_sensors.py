@@ -229,6 +229,17 @@ def test_float_pipeline_within_the_stated_bound(cases, kind):
     assert (dc > 0).mean() < (0.6 if kind == "observer" else 0.06)
 
 
+def test_ur5_float_pipeline_within_the_stated_bound(cases):
+    """UR5 differentiator pipeline, float against double on the same counts: the rate within 1e-2 and the applied
+    torque within 2e-2 of each joint's largest value (measured 2.5e-3 and 4.8e-3), angles within a float ulp."""
+    ex, res, code, gd, _ = cases("ur5", "differentiator")
+    _, _, _, gf, _ = cases("ur5", "differentiator", float32=True)
+    dq = np.abs(gf["qm"] - gd["qm"]).max()
+    dqd = (np.abs(gf["qdm"] - gd["qdm"]) / np.abs(gd["qdm"]).max(axis=0)).max()
+    du = (np.abs(gf["u_dac"] - gd["u_dac"]) / np.abs(gd["u_dac"]).max(axis=0)).max()
+    assert dq <= 2.0 ** -23 * 2 and dqd <= 1e-2 and du <= 2e-2
+
+
 # ---------------------------------------------------------------------- sanitizers, warnings
 @pytest.mark.parametrize("arm,kind", [("two_link", k) for k in TWO_LINK] + [("ur5", "differentiator"),
                                                                               ("ur5", "observer")])
@@ -357,16 +368,16 @@ def _m4_parse(out, n):
 
 
 @pytest.mark.skipif(not ARM_GCC, reason="arm-none-eabi-gcc is not installed")
-@pytest.mark.parametrize("kind", ["differentiator", "observer"])
-def test_m4_pipeline_on_qemu_equals_the_host_float_build(cases, kind, tmp_path):
+@pytest.mark.parametrize("arm,kind", [("two_link", "differentiator"), ("two_link", "observer"), ("ur5", "differentiator")])
+def test_m4_pipeline_on_qemu_equals_the_host_float_build(cases, arm, kind, tmp_path):
     from tvsmc.codegen.m4 import qemu_available, run_m4
     from tvsmc.codegen.pipeline import build_m4_pipeline_replay, pipeline_arm_size
 
-    ex, res, code, host, _ = cases("two_link", kind, float32=True)
+    ex, res, code, host, _ = cases(arm, kind, float32=True)
     src = tmp_path / "src"
     write_code(code, src)
     size = pipeline_arm_size(src, tmp_path / "obj")
-    assert size["total"] <= 8192 and not [s for s in size["undefined"] if s.startswith("__aeabi_d")]
+    assert size["total"] <= (8192 if arm == "two_link" else 32768) and not [s for s in size["undefined"] if s.startswith("__aeabi_d")]
     if not qemu_available():
         pytest.skip("qemu-system-arm is not installed (Debian: qemu-system-arm; .ci/run installs it)")
     q_d, qd_d, qdd_d = (a[:M4_ROWS] for a in ex.reference.sample(res.t))
