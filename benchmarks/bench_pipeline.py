@@ -129,6 +129,7 @@ def _cases():
     try:
         for k in ("difference", "differentiator", "observer"):
             out.append(("UR5", f"TVSMC + {k}", t._ur5_experiment(k)))
+        out.append(("UR5", "TVSMC implicit + difference", t._ur5_experiment("implicit-tvsmc")))
     except BaseException as exc:   # pytest.skip (the urdf extra is missing) is a BaseException
         print(f"    UR5: skipped ({exc})")
     return out

@@ -39,7 +39,7 @@ TWO_LINK = {"difference": "12k/explicit/difference", "differentiator": "12k/expl
             # conventional SMC and super-twisting (the designs of tests/test_implicit_loop.py) with the difference
             "implicit-tvsmc": "12k/implicit/differentiator", "implicit-smc": "12k/explicit/difference",
             "implicit-st": "12k/explicit/difference"}
-UR5 = ("difference", "differentiator", "observer")
+UR5 = ("difference", "differentiator", "observer", "implicit-tvsmc")
 T_TWO_LINK = 0.3   # s: 3,663 periods at 12.2 kHz
 T_UR5 = 0.05       # s (the UR5 loop at its 12.2 kHz: 611 periods)
 LAW_RTOL_UR5 = 1e-12
@@ -87,7 +87,10 @@ def _ur5_experiment(kind: str):
 
     sensor = {"difference": lambda: EncoderSensor(65536, "difference"),
               "differentiator": lambda: LevantDifferentiator(65536, order=2, L=1e3),
-              "observer": lambda: VelocityObserver(ex.controller.model, 65536)}[kind]()
+              "observer": lambda: VelocityObserver(ex.controller.model, 65536),
+              "implicit-tvsmc": lambda: EncoderSensor(65536, "difference")}[kind]()
+    if kind == "implicit-tvsmc":   # M_hat(q) of the implicit switch: the tree's M in C (c_implicit.tree_mass_c)
+        ex = dataclasses.replace(ex, controller=dataclasses.replace(ex.controller, discretisation="implicit"))
     hw = ex.hardware
     return dataclasses.replace(ex, hardware=Hardware(sensor, hw.actuator, hw.delay, hw.disturbance),
                                config=dataclasses.replace(ex.config, record_every=1, T=T_UR5))
@@ -393,18 +396,3 @@ def test_m4_pipeline_on_qemu_equals_the_host_float_build(cases, arm, kind, tmp_p
     for name in ("qdm", "u_cmd", "u_dac"):
         a, b = got[name][same], host[name][:M4_ROWS][same]
         assert np.all(np.abs(a - b) <= M4_RTOL * np.abs(b).max(axis=0)), name
-
-
-def test_implicit_law_on_a_tree_is_refused_by_name():
-    from tvsmc import ConventionalSMC
-    from tvsmc.codegen import generate
-    from tvsmc.plants.rigid_tree import RigidTree
-
-    n = 2
-    body = np.array([1.0, 0.1, 0.0, 0.0, 0.02, 0.0, 0.02, 0.0, 0.0, 0.02])
-    tree = RigidTree(("j0", "j1"), ("link0", "link1"), (-1, 0), ("revolute",) * n, np.tile([0.0, 0.0, 1.0], (n, 1)),
-                     np.tile(np.eye(3), (n, 1, 1)), np.tile([0.2, 0.0, 0.0], (n, 1)), np.tile(body, (n, 1)))
-    with pytest.raises(ValueError, match=r"^controller.discretisation = 'implicit' on controller.model = RigidTree "
-                                         r"\(compiled model RigidTreeModel\) has no C emitter"):
-        generate(ConventionalSMC(tree, discretisation="implicit"))
-    assert "switch_fn(diag[0][i]" in generate(ConventionalSMC(tree)).files["tvsmc_controller.c"]   # explicit: written

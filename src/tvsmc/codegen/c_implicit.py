@@ -14,8 +14,9 @@ Mirrors :mod:`tvsmc.control._implicit` as the laws call it, operation for operat
 
 The GSMC and SMC forms are the explicit emitters' C (:mod:`tvsmc.codegen.c_gsmc`,
 :mod:`tvsmc.codegen.c_laws`) with the switch and its tables replaced, so everything else is the
-same text. The mass matrix is written for the two-link arm; on a URDF tree (no CRBA in C)
-the implicit GSMC and SMC are refused by name.
+same text. The mass matrix M_hat(q): the two-link arm's closed form (``two_link_mass``), or on a
+rigid tree :func:`tree_mass_c` (column j the at-rest RNEA for v' = e_j, equal to numba's CRBA to
+rounding); any other model is refused by name.
 """
 
 from __future__ import annotations
@@ -34,14 +35,87 @@ def with_implicit(explicit, implicit):
     return emit
 
 
+def tree_mass_c(P: CPrecision) -> str:
+    """``tree_mass(q, M)``: M(q) of a rigid tree, column j the RNEA of the placed tree at rest, without gravity,
+    for v' = e_j (only joint j's subtree accelerates; with zero velocities the body forces are I_i a_i).
+
+    Needs the tree's ``_placements``, ``_spatial`` and ``_inertia`` parts (:mod:`tvsmc.codegen.c_tree`) written
+    before it. numba forms M by the CRBA (``tree_crba``): the same matrix, equal to rounding.
+    """
+    zero = P.lit(0.0)
+    return f"""\
+/* M(q) of the tree at p_hat, column by column: the RNEA at rest with no gravity and v' = e_j. */
+static void tree_mass(const tvsmc_real q[TVSMC_N], tvsmc_real M[TVSMC_N][TVSMC_N])
+{{
+    tvsmc_real R[TVSMC_N][9], p[TVSMC_N][3], AR[TVSMC_N][6], F[TVSMC_N][6], ax[6];
+    int moving[TVSMC_N];
+    int i, j, k;
+    tree_placements(q, R, p);
+    for (j = 0; j < TVSMC_N; ++j) {{
+        for (i = 0; i < TVSMC_N; ++i) {{  /* forward: a_i = X a_parent + s_i [i = j], f_i = I_i a_i */
+            const int lam = TREE_PARENT[i];
+            moving[i] = i == j || (lam >= 0 && moving[lam]);
+            if (!moving[i]) {{
+                for (k = 0; k < 6; ++k) {{
+                    F[i][k] = {zero};
+                }}
+                continue;
+            }}
+            if (i == j) {{
+                joint_axis(i, ax);
+                if (lam >= 0 && moving[lam]) {{
+                    motion_to_child(R[i], p[i], AR[lam], AR[i]);
+                    for (k = 0; k < 6; ++k) {{
+                        AR[i][k] += ax[k];
+                    }}
+                }} else {{
+                    for (k = 0; k < 6; ++k) {{
+                        AR[i][k] = ax[k];
+                    }}
+                }}
+            }} else {{
+                motion_to_child(R[i], p[i], AR[lam], AR[i]);
+            }}
+            inertia_apply(i, AR[i], F[i]);
+        }}
+        for (i = TVSMC_N - 1; i >= 0; --i) {{  /* backward: M_ij = s_i . (f of the subtree of i) */
+            const int lam = TREE_PARENT[i];
+            tvsmc_real acc = {zero};
+            joint_axis(i, ax);
+            for (k = 0; k < 6; ++k) {{
+                acc += ax[k] * F[i][k];
+            }}
+            M[i][j] = acc;
+            if (lam >= 0) {{
+                tvsmc_real f[6];
+                force_to_parent(R[i], p[i], F[i], f);
+                for (k = 0; k < 6; ++k) {{
+                    F[lam][k] += f[k];
+                }}
+            }}
+        }}
+    }}
+}}
+"""
+
+
 def _mass_c(ctl, P: CPrecision) -> str:
+    from ..plants.rigid_tree import RigidTreeModel
     from ..plants.two_link import TwoLinkModel
 
     pm = ctl.model.compiled()
+    if type(pm) is RigidTreeModel:
+        return tree_mass_c(P) + """
+/* M_hat(q) for the implicit switch (the tree's M by tree_mass). */
+static void implicit_mass(const tvsmc_real q[TVSMC_N], tvsmc_real M[TVSMC_N][TVSMC_N])
+{
+    tree_mass(q, M);
+}
+"""
     if type(pm) is not TwoLinkModel:
         raise ValueError(f"controller.discretisation = 'implicit' on controller.model = {type(ctl.model).__name__} "
                          f"(compiled model {type(pm).__name__}) has no C emitter: the implicit switch needs the mass "
-                         "matrix M_hat(q), which codegen writes for the two-link arm only (a tree's CRBA has no C)")
+                         "matrix M_hat(q), which codegen writes for the two-link arm and rigid trees")
     p = [float(x) for x in pm.p]
     l1, l2 = float(pm.consts[0]), float(pm.consts[1])
     mp = p[4]
@@ -101,6 +175,15 @@ def _replace(text: str, old: str, new: str, what: str) -> str:
     return text.replace(old, new)
 
 
+def _insert_mass(step: str, what: str) -> str:
+    """``implicit_mass(q, M_IMP)`` after the law's plant call (the full regressor, or a tree's terms / RNEA)."""
+    for call in ("    plant_regressor(q, qd, v, vd, H);\n", "    plant_regressor_terms(q, qd, v, vd, est_m, HB);\n",
+                 "    plant_inverse_dynamics(q, qd, v, vd, est_m);\n"):
+        if step.count(call) == 1:
+            return step.replace(call, call + "    implicit_mass(q, M_IMP);  /* M_hat(q) */\n")
+    raise RuntimeError(f"c_implicit: the explicit {what} C has no plant call where M_hat(q) goes")
+
+
 def gsmc_implicit_c(ctl, model, plant, P: CPrecision):
     """GSMC with the implicit switch: :func:`tvsmc.codegen.c_gsmc.gsmc_c` with xi_i in place of sgn / sat."""
     from .c_gsmc import gsmc_c
@@ -110,8 +193,7 @@ def gsmc_implicit_c(ctl, model, plant, P: CPrecision):
     step = lc.step_body
     step = _replace(step, "    tvsmc_real tau, dt;\n",
                     "    tvsmc_real tau, dt;\n    tvsmc_real M_IMP[TVSMC_N][TVSMC_N];\n", "GSMC")
-    step = _replace(step, "    plant_regressor(q, qd, v, vd, H);\n",
-                    "    plant_regressor(q, qd, v, vd, H);\n    implicit_mass(q, M_IMP);  /* M_hat(q) */\n", "GSMC")
+    step = _insert_mass(step, "GSMC")
     start = step.index("        tvsmc_real sw;\n        if (USE_SIGN[i]) {")
     end = step.index("        u[i] = est - K_GAIN[i] * sigma - gamma * sw;  /* (6) */")
     step = (step[:start] + "        const tvsmc_real sw = implicit_switch_i(M_IMP, K_GAIN[i], gamma, dt, diag[1], i);"
@@ -131,8 +213,7 @@ def smc_implicit_c(ctl, model, plant, P: CPrecision):
     step = _replace(step, "    (void)state;\n    (void)new_state;\n" + _check_inputs(False),
                     "    tvsmc_real h, M_IMP[TVSMC_N][TVSMC_N];\n" + _check_inputs(True)
                     + "    h = t - state[0];  /* the period since the previous step */\n    new_state[0] = t;\n", "SMC")
-    step = _replace(step, "    plant_regressor(q, qd, v, vd, H);\n",
-                    "    plant_regressor(q, qd, v, vd, H);\n    implicit_mass(q, M_IMP);  /* M_hat(q) */\n", "SMC")
+    step = _insert_mass(step, "SMC")
     step = _replace(step, "gamma * switch_fn(diag[0][i], PHI[i], USE_SIGN[i]);",
                     "gamma * implicit_switch_i(M_IMP, K_GAIN[i], gamma, h, diag[0], i);", "SMC")
     init = f"""\

@@ -276,19 +276,19 @@ def _observer_accel_tree(sensor, plant_model, P: CPrecision) -> tuple[str, str]:
     in-place Cholesky factorisation and the two triangular solves as tree_accel. Equal to the
     numba route to rounding (the tree kernels reassociate anyway).
     """
+    from .c_implicit import tree_mass_c
     from .c_tree import rigid_tree_c
 
     pc = rigid_tree_c(plant_model, sensor.model, P)
     zero = P.lit(0.0)
-    fn = pc.constants + "\n" + pc.code(("inverse_dynamics",)) + f"""
+    fn = pc.constants + "\n" + pc.code(("inverse_dynamics",)) + "\n" + tree_mass_c(P) + f"""
 /* The observer model's forward dynamics q'' = M^-1 (tau - C(q, q') q' - g(q)) of the tree (tree_accel:
    Cholesky M = L L^T, then L y = tau - bias, L^T x = y). */
 static void observer_accel(const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSMC_N], const tvsmc_real tau[TVSMC_N],
                            tvsmc_real out[TVSMC_N])
 {{
-    tvsmc_real R[TVSMC_N][9], p[TVSMC_N][3], AR[TVSMC_N][6], F[TVSMC_N][6], L[TVSMC_N][TVSMC_N], ax[6];
+    tvsmc_real L[TVSMC_N][TVSMC_N];
     tvsmc_real zero_v[TVSMC_N];
-    int moving[TVSMC_N];
     int i, j, k;
     for (i = 0; i < TVSMC_N; ++i) {{
         zero_v[i] = {zero};
@@ -297,53 +297,7 @@ static void observer_accel(const tvsmc_real q[TVSMC_N], const tvsmc_real qd[TVSM
     for (i = 0; i < TVSMC_N; ++i) {{
         out[i] = tau[i] - out[i];
     }}
-    tree_placements(q, R, p);
-    for (j = 0; j < TVSMC_N; ++j) {{
-        /* column j of M: the RNEA of the placed tree at rest with no gravity and v' = e_j, where only the
-           subtree of joint j accelerates (a[i] = X a[parent] + s_i [i = j]) and f_i = I_i a_i */
-        for (i = 0; i < TVSMC_N; ++i) {{
-            const int lam = TREE_PARENT[i];
-            moving[i] = i == j || (lam >= 0 && moving[lam]);
-            if (!moving[i]) {{
-                for (k = 0; k < 6; ++k) {{
-                    F[i][k] = {zero};
-                }}
-                continue;
-            }}
-            if (i == j) {{
-                joint_axis(i, ax);
-                if (lam >= 0 && moving[lam]) {{
-                    motion_to_child(R[i], p[i], AR[lam], AR[i]);
-                    for (k = 0; k < 6; ++k) {{
-                        AR[i][k] += ax[k];
-                    }}
-                }} else {{
-                    for (k = 0; k < 6; ++k) {{
-                        AR[i][k] = ax[k];
-                    }}
-                }}
-            }} else {{
-                motion_to_child(R[i], p[i], AR[lam], AR[i]);
-            }}
-            inertia_apply(i, AR[i], F[i]);
-        }}
-        for (i = TVSMC_N - 1; i >= 0; --i) {{  /* backward pass: tau_i = s_i . (f of the subtree) */
-            const int lam = TREE_PARENT[i];
-            tvsmc_real acc = {zero};
-            joint_axis(i, ax);
-            for (k = 0; k < 6; ++k) {{
-                acc += ax[k] * F[i][k];
-            }}
-            L[i][j] = acc;
-            if (lam >= 0) {{
-                tvsmc_real f[6];
-                force_to_parent(R[i], p[i], F[i], f);
-                for (k = 0; k < 6; ++k) {{
-                    F[lam][k] += f[k];
-                }}
-            }}
-        }}
-    }}
+    tree_mass(q, L);  /* M(q), lower triangle used */
     for (j = 0; j < TVSMC_N; ++j) {{  /* in-place Cholesky (lower triangle), as tree_accel */
         tvsmc_real d = L[j][j];
         for (k = 0; k < j; ++k) {{
