@@ -24,10 +24,13 @@ import dataclasses
 import os
 import shutil
 import subprocess
+import tempfile
 from importlib import resources
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import tvsmc
 from test_codegen_laws import (ARM_GCC, FLOAT_MAX_DQ, M4_RTOL, TREE_RTOL, _inputs, _m4_rows, _numba_replay,
@@ -166,6 +169,58 @@ def test_double_c_equals_the_numba_law_on_the_guards(runs, label, tmp_path):
         assert np.any(D[:, 2] == 0.5 * ex.controller.alpha_m)
     if label == "PTC":
         assert np.any(D[:, 1] == ex.controller.mu_max)
+
+
+_pos = st.floats(0.5, 30.0)
+#: valid designs of each law on the two-link arm (per-joint values as scalars or pairs)
+DESIGN_SPACE = {
+    "FxTSMC": st.fixed_dictionaries({"a1": st.floats(0.1, 0.9), "b1": st.floats(1.1, 2.5), "alpha1": _pos,
+                                     "beta1": _pos, "a2": st.floats(0.1, 0.9), "b2": st.floats(1.1, 2.5),
+                                     "alpha2": _pos, "beta2": _pos, "eps": st.floats(1e-4, 1e-2)}),
+    "PdTSMC": st.fixed_dictionaries({"Tc": st.floats(0.2, 2.0), "rho": st.floats(0.1, 0.9), "p": st.floats(0.1, 0.9),
+                                     "e_min": st.floats(1e-8, 1e-4)}),
+    "PTC": st.fixed_dictionaries({"T": st.floats(0.2, 2.0), "k": st.floats(2.0, 5.0), "k2": st.floats(1.0, 5.0),
+                                  "mu_max": st.floats(2.0, 200.0)}),
+    "ASTA": st.fixed_dictionaries({"c": _pos, "alpha0": st.floats(0.5, 10.0), "alpha_m": st.floats(0.1, 1.0),
+                                   "omega1": st.floats(10.0, 300.0), "gamma1": st.floats(0.5, 4.0),
+                                   "eta_a": st.floats(1.0, 20.0), "eps": st.floats(0.1, 2.0),
+                                   "beta0": st.floats(0.0, 5.0), "mu": st.floats(1e-3, 0.1)}),
+    "ISMC": st.fixed_dictionaries({"Kp": st.tuples(st.floats(10.0, 200.0), st.floats(10.0, 200.0)),
+                                   "Kd": st.floats(2.0, 30.0), "eta": st.floats(0.0, 10.0),
+                                   "phi": st.sampled_from([0.0, 0.01, 0.05]), "D": st.floats(0.0, 0.5),
+                                   "P": st.fixed_dictionaries({"m_p": st.floats(0.0, 0.2)}),
+                                   "switching": st.sampled_from(["sat", "sign"])}),
+    "SL-A": st.fixed_dictionaries({"lam": st.tuples(_pos, _pos), "K": st.floats(0.1, 5.0),
+                                   "Gamma": st.floats(0.1, 10.0)}),
+    "Gao": st.fixed_dictionaries({"lam": _pos, "q": _pos, "eps": st.floats(0.1, 10.0)}),
+}
+
+
+@TWO_LINK
+@pytest.mark.parametrize("label", LABELS)
+@settings(max_examples=5, deadline=None)
+@given(data=st.data())
+def test_double_c_equals_the_numba_law_for_any_valid_design(runs, label, data):
+    """Any valid design of the law (drawn; 5 examples per law: each is a C build), stepped on the guard rows: the C
+    and the numba law give the same bits (the constants the emitter bakes in from the design are the numbers the
+    compiled law computes)."""
+    ex, _, _ = runs("two_link", label)  # the numba replay of this law is compiled there
+    arm = ex.controller.model
+    kwargs = data.draw(DESIGN_SPACE[label], label="design")
+    ctl = type(ex.controller)(arm, **{k: (np.asarray(v) if isinstance(v, tuple) else v) for k, v in kwargs.items()})
+    n = arm.n
+    rows = _guard_rows(n, data.draw(st.integers(0, 2**16), label="seed"))
+    with tempfile.TemporaryDirectory(prefix="tvsmc_design_") as tmp:
+        write_code(generate(ctl), tmp)
+        np.savetxt(os.path.join(tmp, "rows.txt"), rows, fmt="%.17g")
+        exe = compile_c([os.path.join(tmp, "example_main.c"), os.path.join(tmp, "tvsmc_controller.c")],
+                        os.path.join(tmp, "ex"))
+        out = np.loadtxt(subprocess.run([str(exe), os.path.join(tmp, "rows.txt")], capture_output=True, text=True,
+                                        check=True).stdout.splitlines(), ndmin=2)
+    cols = [np.ascontiguousarray(rows[:, 1 + k * n:1 + (k + 1) * n]) for k in range(5)]
+    U, D = _numba_replay(ctl.compiled(), np.ascontiguousarray(rows[:, 0]), *cols, len(ctl.diag_names))
+    np.testing.assert_array_equal(out[:, :n], U)
+    np.testing.assert_array_equal(out[:, n + ctl.state_size:], D.reshape(len(rows), -1))
 
 
 @pytest.mark.parametrize("arm,label", CASES)
