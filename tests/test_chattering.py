@@ -127,3 +127,19 @@ def test_reproduce_chattering_writes_its_files(tmp_path, monkeypatch, capsys):
     for f in ("metrics.csv", "claims.txt", "chattering.png"):
         assert (tmp_path / "chattering" / f).stat().st_size > 0
     assert (tmp_path / "chattering" / "metrics.csv").read_text().count("\n") == 1 + 2 * 2
+
+
+def test_a_written_study_file_runs_with_compare(tmp_path, capsys):
+    """A user's chattering file (a [chattering] table) is run by ``tvsmc compare FILE``; ``simulate``
+    refuses it and names that command; ``scenarios --write`` of the built-in says so too."""
+    f = tmp_path / "mine.toml"
+    f.write_text(SMALL.replace('name = "chattering"', 'name = "mine"'))
+    assert main(["simulate", str(f), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "[chattering] table" in err and f"tvsmc compare {f}" in err
+    assert main(["compare", str(f), "--out", str(tmp_path), "--no-figures"]) == 1   # one claim of SMALL fails
+    out = capsys.readouterr().out
+    assert "PASS" in out and "FAIL" in out
+    assert (tmp_path / "mine" / "metrics.csv").read_text().count("\n") == 1 + 2 * 2   # under its own name
+    assert main(["scenarios", "--write", "chattering", str(tmp_path / "w.toml")]) == 0
+    assert f"tvsmc compare {tmp_path / 'w.toml'}" in capsys.readouterr().out

@@ -22,6 +22,8 @@ from tvsmc.cli import main
 from tvsmc.promise import load_promise, run_promise, write_promise
 
 SMALL = scenarios.text("compare_promise").replace("samples = 32", "samples = 3")
+# one worker runs the module: its fixture runs the comparison once (35 s), not once per worker
+pytestmark = pytest.mark.xdist_group("promise")
 
 
 def test_builtin_is_listed_and_readable():
@@ -100,3 +102,19 @@ def test_cli_json(tmp_path, capsys, monkeypatch):
     data = json.loads(capsys.readouterr().out)
     assert code == (0 if all(c["passed"] for c in data["claims"]) else 1)
     assert (tmp_path / "compare_promise" / "report.md").is_file()
+
+
+def test_a_written_promise_file_runs_with_compare(tmp_path, capsys):
+    """A [promise] file is run by ``tvsmc compare FILE`` (JSON: its record); ``simulate`` refuses it
+    naming that command; ``scenarios --write`` of the built-in says so too."""
+    f = tmp_path / "p.toml"
+    f.write_text(SMALL.replace('name = "compare_promise"', 'name = "p"'))
+    assert main(["simulate", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "[promise] table" in err and f"tvsmc compare {f}" in err
+    rc = main(["compare", str(f), "--out", str(tmp_path), "--no-figures", "--json"])
+    rec = json.loads(capsys.readouterr().out)
+    assert rc == (0 if all(c["passed"] for c in rec["claims"]) else 1)
+    assert rec["name"] == "p" and (tmp_path / "p").is_dir()
+    assert main(["scenarios", "--write", "compare_promise", str(tmp_path / "w.toml")]) == 0
+    assert f"tvsmc compare {tmp_path / 'w.toml'}" in capsys.readouterr().out

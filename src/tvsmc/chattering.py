@@ -26,14 +26,13 @@ from __future__ import annotations
 
 import csv
 import io
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ._io import atomic_write_bytes, atomic_write_text
-from .experiment_config import parse_scenario
+from .experiment_config import parse_scenario, read_scenario_file
 from .sim import simulate
 
 __all__ = ["ChatteringOutcome", "load_chattering", "run_chattering", "write_chattering", "METRICS"]
@@ -58,11 +57,15 @@ class ChatteringOutcome:
         return sum(ok for _, ok, _ in self.claims)
 
 
-def load_chattering(text: str, source: str = "chattering.toml"):
-    """(scenario, claims) from the study's TOML text; a bad claim names its key."""
-    data = tomllib.loads(text)
+def load_chattering(path_or_text, source: str | None = None):
+    """(scenario, claims) from the study's file or TOML text; a bad claim names its key.
+
+    Read by :func:`tvsmc.experiment_config.read_scenario_file`, the one reader (named errors for
+    a missing file or invalid TOML; a relative ``plant.urdf`` resolves against the file's folder).
+    """
+    data, source, base_dir = read_scenario_file(path_or_text, source)
     table = data.pop("chattering", None)
-    scn = parse_scenario(data, source)
+    scn = parse_scenario(data, source, base_dir)
     labels = {c.label for c in scn.cases}
     claims = []
     for i, cl in enumerate((table or {}).get("claims", [])):

@@ -27,14 +27,13 @@ import copy
 import json
 import math
 import tempfile
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ._io import atomic_write_text
-from .experiment_config import Scenario, parse_scenario
+from .experiment_config import Scenario, parse_scenario, read_scenario_file
 
 __all__ = ["load_promise", "run_promise", "promised_time", "write_promise", "PromiseOutcome", "reproduce_builtin"]
 
@@ -59,8 +58,10 @@ def _num(path, v, ok, allowed, integer=False):
     return int(v) if integer else float(v)
 
 
-def load_promise(text: str, source: str = "<text>") -> tuple[Scenario, dict, dict]:
-    """Read a promise comparison: (scenario, the checked [promise] table, the document without it).
+def load_promise(path_or_text, source: str | None = None) -> tuple[Scenario, dict, dict]:
+    """Read a promise comparison (a file or TOML text): (scenario, the checked [promise] table,
+    the document without it). Read by :func:`tvsmc.experiment_config.read_scenario_file`, the one
+    reader (a relative ``plant.urdf`` resolves against the file's folder).
 
     Raises
     ------
@@ -68,10 +69,7 @@ def load_promise(text: str, source: str = "<text>") -> tuple[Scenario, dict, dic
         ``"{source}: promise.time = ... is invalid: ..."`` (or another key), or a case whose law
         has no promised time or promises another one.
     """
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{source}: not valid TOML: {exc}") from None
+    doc, source, base_dir = read_scenario_file(path_or_text, source)
     raw = doc.pop("promise", None)
     if not isinstance(raw, dict):
         raise ValueError(f"{source}: promise is required: a [promise] table with time (the promised settling time)")
@@ -94,7 +92,7 @@ def load_promise(text: str, source: str = "<text>") -> tuple[Scenario, dict, dic
         cfg["payload"] = (float(pay[0]), float(pay[1]))
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
-    scn = parse_scenario(copy.deepcopy(doc), source)
+    scn = parse_scenario(copy.deepcopy(doc), source, base_dir)
     if scn.cases[0].experiment.config.T < cfg["time"]:
         raise ValueError(f"{source}: promise.time = {cfg['time']:g} is invalid: must be <= simulation.T = "
                          f"{scn.cases[0].experiment.config.T:g} [s]")

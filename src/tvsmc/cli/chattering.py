@@ -1,4 +1,5 @@
-"""``tvsmc reproduce chattering``: the built-in study with a runner of its own (:mod:`tvsmc.chattering`)."""
+"""The chattering study (:mod:`tvsmc.chattering`): ``tvsmc reproduce chattering`` (the built-in) and
+``tvsmc compare FILE`` of a file with a ``[chattering]`` table (:mod:`tvsmc.cli.compare`)."""
 
 from __future__ import annotations
 
@@ -7,18 +8,26 @@ import sys
 import time
 from pathlib import Path
 
-__all__ = ["run_study"]
+__all__ = ["run_study", "run_file"]
 
 
 def run_study(name: str, args) -> int:
     """Run the built-in study ``name``: metrics.csv, claims, figure under ``--out``; exit 0 when every claim passes."""
     from .. import scenarios
+
+    return run_file(scenarios.text(name), f"{name}.toml", args, name)
+
+
+def run_file(path_or_text, source: str | None, args, name: str | None = None) -> int:
+    """Run a chattering study (a file or TOML text); its files go to ``--out``/<name>/ (default:
+    the study's own ``name``)."""
     from ..chattering import claims_text, load_chattering, run_chattering, write_chattering
     from .common import use_file_backend
     from .simulate import out_dir
 
-    scn, claims = load_chattering(scenarios.text(name), f"{name}.toml")
-    out = out_dir(args)
+    out = out_dir(args)  # checked before the file is read
+    scn, claims = load_chattering(path_or_text, source)
+    name = name or scn.name
     t0 = time.perf_counter()
     outcome = run_chattering(scn, claims)
     if out is not None:

@@ -2,7 +2,10 @@
 
 * ``tvsmc compare CONFIG.toml [--out DIR] [--json] [--no-figures]``: a comparison file (a
   scenario with a ``[compare]`` table, :mod:`tvsmc.compare`), or a built-in comparison's name;
-  start from ``tvsmc scenarios --write compare my.toml``;
+  start from ``tvsmc scenarios --write compare my.toml``. The two other comparisons run here too:
+  a ``[promise]`` file (laws at one promised time, :mod:`tvsmc.promise`; built-in
+  ``compare_promise``) and a ``[chattering]`` file (switching x velocity source,
+  :mod:`tvsmc.chattering`; built-in ``chattering``);
 * ``tvsmc reproduce compare``: the built-in comparison (:func:`reproduce_builtin`, used by
   :mod:`tvsmc.cli.reproduce`).
 
@@ -27,8 +30,8 @@ def add_commands(sub) -> None:
                        description="Tune each law's main gain so that its 5 % settling time equals the target "
                                    "(within compare.tolerance), run all on the same experiment, and write the "
                                    "table (CSV, JSON, Markdown, HTML), the figure and the computed claims.")
-    c.add_argument("config", metavar="CONFIG.toml", help="comparison file (a scenario with a [compare] table), "
-                                                         "or a built-in comparison's name")
+    c.add_argument("config", metavar="CONFIG.toml", help="comparison file (a scenario with a [compare], [promise] "
+                                                         "or [chattering] table), or a built-in comparison's name")
     c.add_argument("--out", metavar="DIR", default=None,
                    help=f"output folder (default: {DEFAULT_OUT}; with --json: none, nothing is written)")
     c.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
@@ -89,10 +92,30 @@ def load_builtin_or_file(command: str, config: str):
     return load_comparison(where)
 
 
+#: Tables that make a file a comparison other than ``[compare]``, and the kind of built-in of each.
+OTHER_COMPARISONS = {"promise": "promise", "chattering": "runner"}
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
+    from .. import scenarios
+    from ..experiment_config import read_scenario_file
     from .simulate import out_dir
 
     out_dir(args)
+    where, builtin = config_source("compare", args.config)
+    if builtin:
+        table = next((t for t, k in OTHER_COMPARISONS.items() if scenarios.kind(args.config) == k), None)
+        text, source = (scenarios.text(args.config), f"{args.config}.toml") if table else (None, None)
+    else:
+        doc, _, _ = read_scenario_file(where)  # the one reader (its errors name the file)
+        table = next((t for t in OTHER_COMPARISONS if t in doc and "compare" not in doc), None)
+        text, source = where, None
+    if table == "promise":
+        from .promise import run_file
+        return run_file(text, source, args)
+    if table == "chattering":
+        from .chattering import run_file
+        return run_file(text, source, args)
     scn, cfg = load_builtin_or_file("compare", args.config)
     return run_compare(scn, cfg, args)
 

@@ -1,24 +1,31 @@
-"""``tvsmc reproduce compare_promise``: the built-in equal-promised-time comparison (:mod:`tvsmc.promise`)."""
+"""The equal-promised-time comparison (:mod:`tvsmc.promise`): ``tvsmc reproduce compare_promise`` (the
+built-in) and ``tvsmc compare FILE`` of a file with a ``[promise]`` table (:mod:`tvsmc.cli.compare`)."""
 
 from __future__ import annotations
 
 import json
 
-__all__ = ["reproduce_builtin"]
+__all__ = ["reproduce_builtin", "run_file"]
 
 
 def reproduce_builtin(name: str, args) -> int:
     """``tvsmc reproduce compare_promise``: run the built-in, write its files, print the table (or JSON)."""
+    from .. import scenarios
+
+    return run_file(scenarios.text(name), f"{name}.toml", args)
+
+
+def run_file(path_or_text, source: str | None, args) -> int:
+    """Run a promise comparison (a file or TOML text), write its files, print the table (or JSON)."""
     import sys
     import time
 
-    from .. import scenarios
     from ..promise import load_promise, record, run_promise, table_rows, write_promise
     from .simulate import out_dir
 
     t0 = time.perf_counter()
-    scn, cfg, doc = load_promise(scenarios.text(name), source=f"{name}.toml")
-    out = out_dir(args)
+    out = out_dir(args)  # checked before the file is read
+    scn, cfg, doc = load_promise(path_or_text, source)
     p = run_promise(scn, cfg, doc)
     paths = {} if out is None else write_promise(p, out, figures=not getattr(args, "no_figures", False))
     if args.json:

@@ -55,7 +55,9 @@ def cmd_scenarios(args) -> int:
         say_written(dest, created)
         import tomllib
 
-        run = next((c for c in ("sweep", "tune", "compare") if c in tomllib.loads(text)), "simulate")  # its command
+        doc = tomllib.loads(text)
+        run = next((c for c in ("sweep", "tune") if c in doc), None) or \
+            ("compare" if {"compare", "promise", "chattering"} & set(doc) else "simulate")  # its command
         print(f'its name is "{mine}" (results go to <out>/{mine}/); edit it, then run: tvsmc {run} {dest}')
         return 0
     every = scenarios.every_name()

@@ -111,8 +111,9 @@ def print_outcomes(outcomes, out, elapsed: float, created: bool = False) -> None
 def load_for_simulate(command: str, config: str):
     """The scenario of CONFIG (a file or a built-in's name) for ``simulate``/``codegen``.
 
-    A comparison file (a ``[compare]`` table) is refused: it is run by ``tvsmc compare``, which
-    tunes its laws first (``simulate`` would run them untuned and check none of its claims).
+    A comparison file (a ``[compare]``, ``[promise]`` or ``[chattering]`` table) is refused: it is
+    run by ``tvsmc compare``, which tunes or groups its laws first and checks its own claims
+    (``simulate`` would run the cases alone and check none of them).
     """
     from .. import scenarios
     from ..experiment_config import load_scenario, read_scenario_file
@@ -121,8 +122,9 @@ def load_for_simulate(command: str, config: str):
     if builtin:
         return scenarios.load(config)
     doc, _, _ = read_scenario_file(where)  # the one reader (its errors name the file)
-    if "compare" in doc:
-        raise ValueError(f"{command}: {config} is a comparison file ([compare] table): run it with "
+    table = next((t for t in ("compare", "promise", "chattering") if t in doc), None)
+    if table is not None:
+        raise ValueError(f"{command}: {config} is a comparison file ([{table}] table): run it with "
                          f"tvsmc compare {config}")
     return load_scenario(where)
 
