@@ -1,6 +1,7 @@
 """``Controller.step`` from Python (issue 19 item 3): per-call time for every law, arrays and lists.
 
-For each law of the two-link arm (the laws of ``tests/test_laws.py``), after warm-up, the
+For each law of the two-link arm (every registered law of the package; the eight of
+``tests/test_laws.py`` with their tuned gains, the others with their defaults), after warm-up, the
 median over batches of 500 calls of ``ctl.step(t, q, qd, (q_d, qd_d, qdd_d), state)`` with
 
 * ``arrays``: float64 NumPy vectors (the fast path);
@@ -30,6 +31,7 @@ import numpy as np
 
 from tvsmc import (ComputedTorque, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
                    SlidingModeController, SuperTwistingSMC, TerminalSMC, TwoLinkArm)
+from tvsmc._registry import components
 
 TARGET_US = 2.0
 Q0 = np.array([-math.pi / 2, 0.0])
@@ -46,7 +48,15 @@ def laws():
         "super_twisting": SuperTwistingSMC(arm, c=10.0, k1=15.0, k2=150.0),
         "computed_torque": ComputedTorque.from_bandwidth(arm, 20.0),
         "pd_gravity": PDGravity.from_bandwidth(arm, 20.0, Q0 + 1.0),
+        # the laws added since, with their defaults (every registered law: the target is for each)
+        **{name: cls(arm) for name, cls in sorted(components("controller").items())
+           if cls.__module__.startswith("tvsmc.") and name not in _TUNED},
     }
+
+
+#: The laws above built with tuned gains (the others run with their class defaults).
+_TUNED = ("gsmc", "smc", "terminal", "nonsingular_terminal", "fast_terminal", "super_twisting", "computed_torque",
+          "pd_gravity")
 
 
 @numba.njit(nogil=False)
