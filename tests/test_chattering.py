@@ -8,6 +8,7 @@ test runs a two-case version of it.
 
 from __future__ import annotations
 
+import re
 
 import numpy as np
 import pytest
@@ -143,3 +144,18 @@ def test_a_written_study_file_runs_with_compare(tmp_path, capsys):
     assert (tmp_path / "mine" / "metrics.csv").read_text().count("\n") == 1 + 2 * 2   # under its own name
     assert main(["scenarios", "--write", "chattering", str(tmp_path / "w.toml")]) == 0
     assert f"tvsmc compare {tmp_path / 'w.toml'}" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("case,Ts", [("12k/implicit/differentiator", 8.192e-5), ("1k/explicit/difference", 1e-3)])
+def test_codegen_takes_a_case_of_the_study(tmp_path, capsys, case, Ts):
+    """``tvsmc codegen chattering --case ... --pipeline``: the study's cases carry their gains as
+    written, so any of them can be deployed; the pipeline bakes in that case's period."""
+    assert main(["codegen", "chattering", "--case", case, "--pipeline", "--out", str(tmp_path)]) == 0
+    head = (tmp_path / "tvsmc_pipeline.h").read_text()
+    ts = float(re.search(r"#define TVSMC_TS \(?([0-9.eE+-]+)", head)[1])
+    assert ts == pytest.approx(Ts, rel=1e-12)
+    capsys.readouterr()
+    # the tachometer is a timer device, not code on the target: refused by name, exit 2
+    assert main(["codegen", "chattering", "--case", "12k/explicit/tachometer", "--pipeline",
+                 "--out", str(tmp_path / "t")]) == 2
+    assert "tachometer" in capsys.readouterr().err

@@ -33,13 +33,38 @@ def add_commands(sub) -> None:
     g.set_defaults(func=cmd_codegen)
 
 
+def _load_cases(config: str):
+    """The scenario of a promise or chattering comparison (file or built-in), whose cases carry
+    their gains as written: any of them can be generated. None for any other file (a ``[compare]``
+    file is refused by :func:`~tvsmc.cli.simulate.load_for_simulate`: its gains are tuned first)."""
+    from .. import scenarios
+    from ..chattering import load_chattering
+    from ..experiment_config import read_scenario_file
+    from ..promise import load_promise
+    from .common import config_source
+
+    where, builtin = config_source("codegen", config)
+    if builtin:
+        kind = scenarios.kind(config)
+        text, source = scenarios.text(config), f"{config}.toml"
+    else:
+        doc, _, _ = read_scenario_file(where)  # the one reader (its errors name the file)
+        kind = None if "compare" in doc else "runner" if "chattering" in doc else "promise" if "promise" in doc else None
+        text, source = where, None
+    if kind == "runner":
+        return load_chattering(text, source)[0]
+    if kind == "promise":
+        return load_promise(text, source)[0]
+    return None
+
+
 def cmd_codegen(args: argparse.Namespace) -> int:
     from ..codegen import generate, write_code
     from .common import check_out
     from .simulate import load_for_simulate
 
     check_out("codegen", args.out)
-    scn = load_for_simulate("codegen", args.config)
+    scn = _load_cases(args.config) or load_for_simulate("codegen", args.config)
     if scn.kind != "closed_loop":
         raise ValueError(f"codegen: {args.config}: kind = {scn.kind!r} has no controller to generate; codegen needs a "
                          "closed-loop scenario (kind = 'closed_loop')")
