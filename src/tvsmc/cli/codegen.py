@@ -37,24 +37,15 @@ def _load_cases(config: str):
     """The scenario of a promise or chattering comparison (file or built-in), whose cases carry
     their gains as written: any of them can be generated. None for any other file (a ``[compare]``
     file is refused by :func:`~tvsmc.cli.simulate.load_for_simulate`: its gains are tuned first)."""
-    from .. import scenarios
-    from ..chattering import load_chattering
-    from ..experiment_config import read_scenario_file
-    from ..promise import load_promise
-    from .common import config_source
+    from .common import comparison_source
 
-    where, builtin = config_source("codegen", config)
-    if builtin:
-        kind = scenarios.kind(config)
-        text, source = scenarios.text(config), f"{config}.toml"
-    else:
-        doc, _, _ = read_scenario_file(where)  # the one reader (its errors name the file)
-        kind = None if "compare" in doc else "runner" if "chattering" in doc else "promise" if "promise" in doc else None
-        text, source = where, None
-    if kind == "runner":
-        return load_chattering(text, source)[0]
-    if kind == "promise":
-        return load_promise(text, source)[0]
+    table, src, source = comparison_source("codegen", config)
+    if table == "chattering":
+        from ..chattering import load_chattering
+        return load_chattering(src, source)[0]
+    if table == "promise":
+        from ..promise import load_promise
+        return load_promise(src, source)[0]
     return None
 
 

@@ -110,6 +110,28 @@ def config_source(command: str, config: str) -> tuple[str, str | None]:
                      f"(built-ins: {', '.join(scenarios.every_name())})")
 
 
+#: The tables that make a scenario file a comparison, run by ``tvsmc compare`` (``[compare]``: laws
+#: tuned to one settling time; ``[promise]``: at one promised time; ``[chattering]``: the switching x
+#: velocity-source study), and the kind of built-in (:func:`tvsmc.scenarios.kind`) of each.
+COMPARISON_TABLES = {"compare": "comparison", "promise": "promise", "chattering": "runner"}
+
+
+def comparison_source(command: str, config: str) -> tuple[str | None, str | None, str | None]:
+    """What kind of comparison ``CONFIG`` (a file or a built-in's name) is: (table, path or TOML
+    text, source for messages); table is a key of :data:`COMPARISON_TABLES`, or None when CONFIG
+    is not a comparison. A file is read by the one reader (its errors name the file)."""
+    from .. import scenarios
+    from ..experiment_config import read_scenario_file
+
+    where, builtin = config_source(command, config)
+    if builtin:
+        kind = scenarios.kind(config)
+        table = next((t for t, k in COMPARISON_TABLES.items() if k == kind), None)
+        return table, (scenarios.text(config) if table else None), f"{config}.toml"
+    doc, _, _ = read_scenario_file(where)
+    return next((t for t in COMPARISON_TABLES if t in doc), None), where, None
+
+
 def unknown_options(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
     """The ``--options`` of ``argv`` that the sub-command's parser does not know (or abbreviate).
 

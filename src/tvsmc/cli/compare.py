@@ -21,7 +21,7 @@ import argparse
 import json
 import time
 
-from .common import DEFAULT_OUT, config_source, progress_bar, use_file_backend
+from .common import DEFAULT_OUT, comparison_source, config_source, progress_bar, use_file_backend
 
 
 def add_commands(sub) -> None:
@@ -92,30 +92,17 @@ def load_builtin_or_file(command: str, config: str):
     return load_comparison(where)
 
 
-#: Tables that make a file a comparison other than ``[compare]``, and the kind of built-in of each.
-OTHER_COMPARISONS = {"promise": "promise", "chattering": "runner"}
-
-
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .. import scenarios
-    from ..experiment_config import read_scenario_file
     from .simulate import out_dir
 
     out_dir(args)
-    where, builtin = config_source("compare", args.config)
-    if builtin:
-        table = next((t for t, k in OTHER_COMPARISONS.items() if scenarios.kind(args.config) == k), None)
-        text, source = (scenarios.text(args.config), f"{args.config}.toml") if table else (None, None)
-    else:
-        doc, _, _ = read_scenario_file(where)  # the one reader (its errors name the file)
-        table = next((t for t in OTHER_COMPARISONS if t in doc and "compare" not in doc), None)
-        text, source = where, None
+    table, src, source = comparison_source("compare", args.config)
     if table == "promise":
         from .promise import run_file
-        return run_file(text, source, args)
+        return run_file(src, source, args)
     if table == "chattering":
         from .chattering import run_file
-        return run_file(text, source, args)
+        return run_file(src, source, args)
     scn, cfg = load_builtin_or_file("compare", args.config)
     return run_compare(scn, cfg, args)
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import say_written
+from .common import COMPARISON_TABLES, say_written
 
 
 def add_commands(sub) -> None:
@@ -57,7 +57,7 @@ def cmd_scenarios(args) -> int:
 
         doc = tomllib.loads(text)
         run = next((c for c in ("sweep", "tune") if c in doc), None) or \
-            ("compare" if {"compare", "promise", "chattering"} & set(doc) else "simulate")  # its command
+            ("compare" if set(COMPARISON_TABLES) & set(doc) else "simulate")  # its command
         print(f'its name is "{mine}" (results go to <out>/{mine}/); edit it, then run: tvsmc {run} {dest}')
         return 0
     every = scenarios.every_name()

@@ -20,7 +20,7 @@ import json
 import sys
 import time
 
-from .common import DEFAULT_OUT, check_out, config_source, progress_bar, use_file_backend
+from .common import COMPARISON_TABLES, DEFAULT_OUT, check_out, config_source, progress_bar, use_file_backend
 
 
 def add_commands(sub) -> None:
@@ -122,7 +122,7 @@ def load_for_simulate(command: str, config: str):
     if builtin:
         return scenarios.load(config)
     doc, _, _ = read_scenario_file(where)  # the one reader (its errors name the file)
-    table = next((t for t in ("compare", "promise", "chattering") if t in doc), None)
+    table = next((t for t in COMPARISON_TABLES if t in doc), None)
     if table is not None:
         raise ValueError(f"{command}: {config} is a comparison file ([{table}] table): run it with "
                          f"tvsmc compare {config}")
