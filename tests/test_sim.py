@@ -220,6 +220,30 @@ def test_sigma_starts_at_zero_for_any_start(q, qd_target, qd, forcing, tf, r):
     assert np.all(np.isfinite(u))
 
 
+@pytest.mark.parametrize("forcing", ["exponential", "time_varying"])
+def test_the_switch_is_zero_at_sigma_zero_and_phi_zero_is_the_sign(forcing):
+    """(6): at sigma = 0 (the first step, by design) sgn(0) = 0 = sat(0), so the sign switch
+    (switching = "sign", or phi = 0, which means the sign function) and the boundary layer
+    (phi = 1) give the same torque, bit for bit. Where sigma != 0 phi = 0 is the sign switch."""
+    arm = TwoLinkArm(payload=0.2)
+    kw = dict(K=[0.1, 0.02], D=[0.1, 0.02], P={"m_p": 0.1})
+    sat = SlidingModeController(arm, forcing, phi=1.0, **kw)
+    phi0 = SlidingModeController(arm, forcing, phi=0.0, **kw)
+    sgn = SlidingModeController(arm, forcing, switching="sign", **kw)
+    q, qd = np.array([-1.2, 0.3]), np.array([0.4, -0.7])
+    ref = (np.array([-0.2, 1.0]), np.array([0.1, 0.2]), np.zeros(2))
+    out = {}
+    for name, ctl in (("sat", sat), ("phi0", phi0), ("sgn", sgn)):
+        u, st, diag = ctl.step(0.0, q, qd, ref, ctl.init(0.0, q, qd, ref))
+        assert np.all(diag[1] == 0.0)                      # sigma(0) = 0 exactly
+        u2, _, diag2 = ctl.step(0.01, q + 0.001, qd, ref, st)
+        assert np.all(np.abs(diag2[1]) > 1e-6)             # then off the surface
+        out[name] = u, u2
+    assert np.array_equal(out["phi0"][0], out["sat"][0]) and np.array_equal(out["sgn"][0], out["sat"][0])
+    assert np.array_equal(out["phi0"][1], out["sgn"][1])
+    assert not np.allclose(out["sgn"][1], out["sat"][1])   # the switch differs where |sigma| < phi
+
+
 def test_model_with_indefinite_mass_matrix_rejected():
     from tvsmc.plants.base import check_mass_matrix as _check_mass_matrix
     from tvsmc.plants.base import Manipulator
