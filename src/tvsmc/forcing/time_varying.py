@@ -47,7 +47,8 @@ def tv_alpha(c, e0, de0, tn, tf):
     return (L1 * k * (1.0 + E2) - (de0 / c) * Ef) / (L1 + L2 * E2 + L3 * Ef)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+# inlined: the GSMC law reads (f, f') only, and the compiler then drops e, e', e'' (issue 19)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def tv_state(t, c, e0, de0, alpha, tn, tf):
     """(f, f', e, e', e'') of TVSMC at time t >= 0 for one joint, equations (10)-(12).
 

@@ -31,7 +31,7 @@ def _edge_time(q_edge, qa, qb, ta, tb, clock):
     return te
 
 
-@jit
+@jit(inline="always")  # once per sub-step and joint in the loop: a call costs more than its work
 def tach_edges(qa, qb, ta, tb, q_zero, delta, clock, tach, i):
     """Record encoder edges crossed by joint i between sub-step samples (ta, qa) -> (tb, qb).
 

@@ -73,7 +73,9 @@ define_role("integrator", Integrator, {"step": (integrator_step, None)},
             doc="advances the plant over one sub-step with the torque held")
 
 
-@jit
+# IR-inlined into each RK4 stage: a call passes every array as seven words, which cost 60 ns per control
+# period of the two-link loop (benchmarks/bench_closed_loop.py), and compiling it inline costs no more
+@jit(inline="always")
 def _deriv(pm, pd, dm, q, qd, u, ext, tau, out_qdd):
     n = q.size
     for i in range(n):
