@@ -18,7 +18,7 @@ from .._registry import param, register
 from .._validation import as_float_array, per_joint, require
 from .base import Disturbance
 
-__all__ = ["Friction", "FrictionModel"]
+__all__ = ["Friction", "FrictionModel", "fast_tanh"]
 
 
 class FrictionModel(NamedTuple):
@@ -29,10 +29,32 @@ class FrictionModel(NamedTuple):
     velocity: float
 
 
+@jit(inline="always")
+def fast_tanh(x):
+    """tanh(x) within 2 ulp from one exp: glibc's tanh goes through its older expm1 and costs
+    three times as much, a fifth of the two-link loop's time (issue 19; ``benchmarks/bench_closed_loop.py``).
+
+    tanh|x| = (1 - t) / (1 + t), t = exp(-2|x|), for |x| > 0.35 (t < 1/2: no cancellation);
+    -m / (2 + m), m = expm1(-2|x|), below; exactly 1 above 19.1, where tanh rounds to 1
+    (1 - tanh x = 2 exp(-2x) / (1 + exp(-2x)) is below half an ulp of 1 from x = 18.72 on).
+    The sign is copied from x (odd, signed zeros kept); NaN stays NaN.
+    """
+    a = abs(x)
+    if a > 19.1:
+        r = 1.0
+    elif a > 0.35:
+        t = math.exp(-2.0 * a)
+        r = (1.0 - t) / (1.0 + t)
+    else:
+        m = math.expm1(-2.0 * a)
+        r = -m / (2.0 + m)
+    return math.copysign(r, x)
+
+
 @jit
 def _add_friction(fc, fv, vs, qd, tau):
     for i in range(qd.size):
-        tau[i] += -(fc[i] * math.tanh(qd[i] / vs) + fv[i] * qd[i])
+        tau[i] += -(fc[i] * fast_tanh(qd[i] / vs) + fv[i] * qd[i])
 
 
 def _add(model, q, qd, tau):
