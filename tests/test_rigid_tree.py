@@ -25,7 +25,7 @@ from tvsmc import Experiment, Hardware, SimulationConfig, SlidingModeController,
 from tvsmc._jit import jit
 from tvsmc.plants import RigidTree, from_urdf
 from tvsmc.plants.base import plant_accel, plant_gravity, plant_inverse_dynamics, plant_make_data, plant_mass, \
-    plant_regressor
+    plant_regressor, plant_regressor_terms
 from tvsmc.plants.urdf import TWO_LINK_URDF
 
 REL = 1e-10  # agreement with Pinocchio, relative to the largest entry of the reference
@@ -260,6 +260,53 @@ def test_compiled_interface_matches_pinocchio(ur5_payload):
         pin.computeGeneralizedGravity(model, data, q)
     assert _rel(t, ref) < REL
     assert _rel(H @ tree.parameters, ref) < REL
+
+
+@jit
+def _compiled_terms(model, q, qd, v, vd, cols):
+    n = q.size
+    data = plant_make_data(model)
+    work = np.empty((n, model.p.size))
+    est, HB = np.empty(n), np.empty((n, cols.size))
+    plant_regressor_terms(model, data, q, qd, v, vd, cols, work, est, HB)
+    return est, HB
+
+
+def test_regressor_terms_match_pinocchio(ur5_payload, robots):
+    """The tree's ``regressor_terms`` (H p_hat by the RNEA, only the asked-for columns of H):
+    H p_hat against Pinocchio's M vd + C(q, qd) v + g (v != qd); body columns against Pinocchio's
+    joint-torque regressor (v = qd); the payload's columns through its share of Pinocchio's RNEA."""
+    tree, model = ur5_payload
+    data = model.createData()
+    n, pl = tree.n, tree.parameter_names.index("payload.m")
+    bare = tree.with_payload(0.0, inertia=np.zeros((3, 3)))
+    # body columns of several bodies, out of order and repeated, a payload column between them
+    cols = np.array([pl, 3, 10 * 5 + 7, 10 * 5 + 0, pl + 4, 12, 3, pl + 9], dtype=np.int64)
+    for q, qd, v, vd, _ in _states(6, 3, seed=23):
+        est, _ = _compiled_terms(tree.compiled(), q, qd, v, vd, cols)
+        ref = _full_sym(pin.crba(model, data, q)) @ vd + pin.computeCoriolisMatrix(model, data, q, qd) @ v + \
+            pin.computeGeneralizedGravity(model, data, q)
+        assert _rel(est, ref) < REL
+        est, HB = _compiled_terms(tree.compiled(), q, qd, qd, vd, cols)
+        H_pin = pin.computeJointTorqueRegressor(model, data, q, qd, vd)   # kinematics only: (n, 10 n)
+        body = [b for b, c in enumerate(cols) if c < 10 * n]
+        assert _rel(HB[:, body], H_pin[:, cols[body]]) < REL
+        share = pin.rnea(model, data, q, qd, vd) - bare.inverse_dynamics(q, qd, qd, vd)
+        payload = [b for b, c in enumerate(cols) if c >= 10 * n]
+        # the payload's parameters are only m, m c, I: the share is the sum over all ten columns
+        all_pl = np.arange(pl, pl + 10, dtype=np.int64)
+        _, HP = _compiled_terms(tree.compiled(), q, qd, qd, vd, all_pl)
+        assert _rel(HP @ tree.parameters[pl:], share) < 1e-9
+        for b in payload:   # the same column, asked for alone or among others
+            assert np.array_equal(HB[:, b], HP[:, cols[b] - pl])
+    for name, tr, pm in robots:  # no columns: H p_hat alone, on every arm (branches, prismatic joints)
+        pd = pm.createData()
+        for q, qd, v, vd, _ in _states(tr.n, 2, seed=29):
+            pq = _pin_q(tr, q)
+            est, HB = _compiled_terms(tr.compiled(), q, qd, v, vd, np.zeros(0, dtype=np.int64))
+            ref = _full_sym(pin.crba(pm, pd, pq)) @ vd + pin.computeCoriolisMatrix(pm, pd, pq, qd) @ v + \
+                pin.computeGeneralizedGravity(pm, pd, pq)
+            assert HB.shape == (tr.n, 0) and _rel(est, ref) < REL, name
 
 
 # ---------------------------------------------------------------------- the paper's arm as a tree

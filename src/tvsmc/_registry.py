@@ -146,12 +146,22 @@ class _Role:
 ROLES: dict[str, _Role] = {}
 _CONFIG_HOOKS: dict = {}   # component class -> (keys, build) when its scenario keys are not its fields
 _COMPONENTS: dict[str, dict[str, type]] = {}
+_MODELS: dict[str, set] = {}   # role -> the compiled-model classes registered for it (with their overloads)
 
 
 def define_role(name: str, base: type, functions: dict, doc: str = "") -> None:
     """Declare a role: its base class and compiled functions ``{name: (stub, default or None)}``."""
     ROLES[name] = _Role(name, base, dict(functions), doc)
     _COMPONENTS.setdefault(name, {})
+
+
+def has_registered_model(role: str, model_cls) -> bool:
+    """Whether ``model_cls`` is the compiled model of a component registered for ``role``.
+
+    A role function added after components were written with raw ``@overload`` templates
+    gives those a fallback only when this is False (no ambiguity with a registered one).
+    """
+    return model_cls in _MODELS.get(role, ())
 
 
 def _const(value):
@@ -218,6 +228,7 @@ def register(role: str, name: str, *, model: type | None = None, config=None, **
                 if isinstance(impl, int) and not isinstance(impl, bool):
                     impl = _const(impl)
                 _write_overload(stub, model, impl)
+            _MODELS.setdefault(role, set()).add(model)
             mod_file = getattr(sys.modules.get(cls.__module__), "__file__", None)
             src = Path(mod_file).resolve() if mod_file else None
             if src is None or _PACKAGE_DIR not in src.parents:

@@ -40,7 +40,7 @@ from .._validation import as_float_array, fmt, per_joint, require
 from ..forcing.exponential import rea_state
 from ..forcing.time_varying import tv_alpha, tv_state
 from ..forcing.zero import zero_state
-from ..plants.base import Manipulator, check_mass_matrix, plant_make_data, plant_mass, plant_regressor
+from ..plants.base import Manipulator, check_mass_matrix, plant_make_data, plant_mass, plant_regressor_terms
 from ._implicit import DISCRETISATIONS, check_discretisation, implicit_switch_i
 from ._law import P_DOC
 from .base import Controller
@@ -66,6 +66,7 @@ class GSMCModel(NamedTuple):
     joint: np.ndarray        # (7, n), rows JOINT_ROWS
     P: np.ndarray            # (m,) bounds on |p_hat - p|
     plant: tuple             # the controller's model of the arm (its compiled model, at p_hat)
+    cols: np.ndarray         # (k,) int64: the j with P_j > 0, the only columns of H that gamma weighs
 
 
 JOINT_ROWS = ("kind", "c", "K", "D", "phi", "tf", "tn")
@@ -104,7 +105,7 @@ def gsmc_init(model, t0, q, qd, q_d, qd_d, state):
 
 
 @jit(inline="always")
-def gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, pdata, Mw):
+def gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, pdata, Mw, est, HB):
     """One step of the sliding control law (2), (3), (6).
 
     Parameters
@@ -122,20 +123,22 @@ def gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v,
         Output: torque command [N m].
     diag : ndarray, shape (3, n)
         Output: s, sigma, f.
-    v, vd : ndarray, shape (n,); H : ndarray, shape (n, m); pdata; Mw : ndarray, shape (n, n)
+    v, vd : ndarray, shape (n,); H : ndarray, shape (n, m); pdata; Mw : ndarray, shape (n, n); est : ndarray, shape (n,); HB : ndarray, shape (n, k)
         Work arrays (pdata: the model plant's scratch, ``plant_make_data(model.plant)``; Mw:
-        M_hat(q) for the implicit switch).
+        M_hat(q) for the implicit switch; est = H p_hat and HB the columns ``model.cols`` of H,
+        from :func:`~tvsmc.plants.base.plant_regressor_terms`, H its scratch).
     """
     # the model's arrays are read here once and passed on as arguments: in compiled code each
     # read of an array field of a tuple costs a reference-count update, arguments cost none
     jp = model.joint
     _gsmc_update(model.sign_mode, model.implicit, jp[0], jp[1], jp[2], jp[3], jp[4], jp[5], jp[6], model.P,
-                 model.plant, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, pdata, Mw)
+                 model.cols, model.plant, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, pdata, Mw,
+                 est, HB)
 
 
 @jit
-def _gsmc_update(sign_mode, implicit, kind, c_, K, D, phi_, tf, tn, P, plant, t, q, qd, q_d, qd_d, qdd_d, state,
-                 new_state, u, diag, v, vd, H, pdata, Mw):
+def _gsmc_update(sign_mode, implicit, kind, c_, K, D, phi_, tf, tn, P, cols, plant, t, q, qd, q_d, qd_d, qdd_d, state,
+                 new_state, u, diag, v, vd, H, pdata, Mw, est, HB):
     """(2), (3) per joint, then the regressor and the torque (6); the arguments as in gsmc_update."""
     n = q.size
     tau = t - state[0]                                       # time since the start, for f
@@ -161,26 +164,27 @@ def _gsmc_update(sign_mode, implicit, kind, c_, K, D, phi_, tf, tn, P, plant, t,
         new_state[2 + 4 * n + i] = state[2 + 4 * n + i]
     new_state[0] = state[0]
     new_state[1] = t
-    plant_regressor(plant, pdata, q, qd, v, vd, H)
+    plant_regressor_terms(plant, pdata, q, qd, v, vd, cols, H, est, HB)   # H p_hat and the columns P weighs
     if implicit:
         plant_mass(plant, pdata, q, Mw)
-    _gsmc_torque(sign_mode, implicit, dt, Mw, K, D, phi_, P, plant.p, H, diag, u)
+    _gsmc_torque(sign_mode, implicit, dt, Mw, K, D, phi_, P, cols, est, HB, diag, u)
 
 
 @jit
-def _gsmc_torque(sign_mode, implicit, h, Mw, K, D, phi_, P, p_hat, H, diag, u):
+def _gsmc_torque(sign_mode, implicit, h, Mw, K, D, phi_, P, cols, est, HB, diag, u):
     """u = H p_hat - K sigma - Gamma sat(sigma / phi), gamma_i = D_i + sum_j |H_ij| P_j   (6).
+
+    ``est`` = H p_hat; ``HB[:, b]`` = column ``cols[b]`` of H, the j with P_j > 0 (the terms
+    with P_j = 0 add nothing to gamma).
 
     With ``implicit`` the switch is the implicit one (Acary and Brogliato 2010) of
     :func:`tvsmc.control._implicit.implicit_switch_i` over the period h, Mw = M_hat(q).
     """
-    n, m = H.shape
+    n = est.size
     for i in range(n):
-        est = 0.0
         gamma = D[i]
-        for j in range(m):
-            est += H[i, j] * p_hat[j]
-            gamma += abs(H[i, j]) * P[j]
+        for b in range(cols.size):
+            gamma += abs(HB[i, b]) * P[cols[b]]
         sigma = diag[1, i]
         phi = phi_[i]
         if implicit:
@@ -189,7 +193,7 @@ def _gsmc_torque(sign_mode, implicit, h, Mw, K, D, phi_, P, p_hat, H, diag, u):
             sw = 1.0 if sigma > 0 else (-1.0 if sigma < 0 else 0.0)
         else:
             sw = min(1.0, max(-1.0, sigma / phi))
-        u[i] = est - K[i] * sigma - gamma * sw   # (6)
+        u[i] = est[i] - K[i] * sigma - gamma * sw   # (6)
 
 
 # ---------------------------------------------------------------------- compiled interface
@@ -198,7 +202,8 @@ def _state_size(model, n):
 
 
 def _make_data(model, n):
-    return (np.empty(n), np.empty(n), np.empty((n, model.P.size)), plant_make_data(model.plant), np.zeros((n, n)))
+    return (np.empty(n), np.empty(n), np.empty((n, model.P.size)), plant_make_data(model.plant), np.zeros((n, n)),
+            np.empty(n), np.empty((n, model.cols.size)))
 
 
 def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
@@ -207,7 +212,7 @@ def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
 
 def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
     gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[0], data[1], data[2], data[3],
-                data[4])
+                data[4], data[5], data[6])
 
 
 @register("controller", "gsmc", model=GSMCModel, state_size=_state_size, make_data=_make_data, init=_init,
@@ -327,7 +332,7 @@ class SlidingModeController(Controller):
             object.__setattr__(self, name, arr)
         kind = np.full(n, float(FORCING_KINDS[self.forcing]))
         model = GSMCModel(SWITCHING[self.switching] == 1, self.discretisation == "implicit", np.stack([kind, c, K, D, phi, tf, tn]), P,
-                          self.model.compiled())
+                          self.model.compiled(), np.flatnonzero(P > 0).astype(np.int64))
         object.__setattr__(self, "_compiled_cache", model)
 
     @classmethod

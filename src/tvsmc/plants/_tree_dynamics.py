@@ -40,7 +40,7 @@ import numpy as np
 from .._jit import jit
 
 __all__ = ["tree_work", "tree_placements", "tree_rnea", "tree_crba", "tree_accel", "tree_aba", "tree_aba_work",
-           "tree_regressor", "tree_world_placements", "parameter_transform", "REVOLUTE", "PRISMATIC"]
+           "tree_regressor", "tree_regressor_terms", "tree_world_placements", "parameter_transform", "REVOLUTE", "PRISMATIC"]
 
 REVOLUTE = 0
 _FM = {"contract", "reassoc"}  # fused multiply-add and reassociation only: NaN and inf keep their meaning
@@ -431,30 +431,10 @@ def _project(t0, t1, t2, t3, t4, t5, w0, w1, w2, u0, u1, u2):
             t0 * w0, t0 * w1 + t1 * w0, t1 * w1, t0 * w2 + t2 * w0, t1 * w2 + t2 * w1, t2 * w2)
 
 
-@jit(fastmath=_FM, _nrt=False)
-def tree_regressor(model, W, q, qd, v, vd, H):
-    """Slotine-Li regressor into ``H`` (n, 10 n + 10): ``H @ model.p = M vd + C(q, qd) v + g``.
-
-    Columns ``10 i .. 10 i + 9`` belong to body i (its parameters about frame i), the last 10
-    to the payload (its parameters about the payload frame, mapped to the payload's body by
-    ``model.payload_T``). Entry ``H[j, 10 i + k]`` is ``S_j . Y_i e_k`` with ``S_j`` joint j's
-    axis seen in frame i (j an ancestor of i), written with ``S . (V x* F) = -(V x S) . F`` as
-    ``S . I_k A' - (V x S) . I_k Vr / 2 - (Vr x S) . I_k V / 2``, ``A' = Ar + V x Vr / 2``.
-    """
-    n = q.size
-    tree_placements(model, q, W)
-    _forward_pass(model, W, qd, v, vd, True, True, True)
-    for j in range(n):
-        for c in range(H.shape[1]):
-            H[j, c] = 0.0
+@jit(inline="always", fastmath=_FM)
+def _ancestor_axes(model, W, n):
+    """Ancestor axes S_j of every body i expressed in frame i, into ``W[i, _J + 6 j:_J + 6 j + 6]``."""
     for i in range(n):
-        w0, w1, w2, u0, u1, u2 = W[i, _V], W[i, _V + 1], W[i, _V + 2], W[i, _V + 3], W[i, _V + 4], W[i, _V + 5]
-        r0, r1, r2, z0, z1, z2 = (W[i, _VR], W[i, _VR + 1], W[i, _VR + 2],
-                                  W[i, _VR + 3], W[i, _VR + 4], W[i, _VR + 5])
-        x = _cross_motion(w0, w1, w2, u0, u1, u2, r0, r1, r2, z0, z1, z2)
-        a0, a1, a2 = W[i, _AR] + 0.5 * x[0], W[i, _AR + 1] + 0.5 * x[1], W[i, _AR + 2] + 0.5 * x[2]
-        a3, a4, a5 = W[i, _AR + 3] + 0.5 * x[3], W[i, _AR + 4] + 0.5 * x[4], W[i, _AR + 5] + 0.5 * x[5]
-        # ancestor axes S_j expressed in frame i (columns of the body Jacobian of body i)
         s = _axis(model, i)
         for k in range(6):
             W[i, _J + 6 * i + k] = s[k]
@@ -466,19 +446,54 @@ def tree_regressor(model, W, q, qd, v, vd, H):
             for k in range(6):
                 W[i, _J + 6 * j + k] = y[k]
             j = model.parent[j]
-        j = i
-        col = 10 * i
-        while j >= 0:
-            o = _J + 6 * j
-            s0, s1, s2, s3, s4, s5 = W[i, o], W[i, o + 1], W[i, o + 2], W[i, o + 3], W[i, o + 4], W[i, o + 5]
-            y1 = _project(s0, s1, s2, s3, s4, s5, a0, a1, a2, a3, a4, a5)
-            t = _cross_motion(w0, w1, w2, u0, u1, u2, s0, s1, s2, s3, s4, s5)
-            y2 = _project(t[0], t[1], t[2], t[3], t[4], t[5], r0, r1, r2, z0, z1, z2)
-            t = _cross_motion(r0, r1, r2, z0, z1, z2, s0, s1, s2, s3, s4, s5)
-            y3 = _project(t[0], t[1], t[2], t[3], t[4], t[5], w0, w1, w2, u0, u1, u2)
-            for k in range(10):
-                H[j, col + k] = y1[k] - 0.5 * (y2[k] + y3[k])
-            j = model.parent[j]
+
+
+@jit(inline="always", fastmath=_FM)
+def _body_regressor(model, W, i, Y, col):
+    """Body i's ten columns of the regressor: ``Y[j, col + k] = H[j, 10 i + k]`` for j = i and its ancestors.
+
+    ``H[j, 10 i + k]`` is ``S_j . Y_i e_k`` with ``S_j`` joint j's axis seen in frame i (rows of
+    :func:`_ancestor_axes`), written with ``S . (V x* F) = -(V x S) . F`` as
+    ``S . I_k A' - (V x S) . I_k Vr / 2 - (Vr x S) . I_k V / 2``, ``A' = Ar + V x Vr / 2``.
+    The forward pass is done; other rows of Y are not written.
+    """
+    w0, w1, w2, u0, u1, u2 = W[i, _V], W[i, _V + 1], W[i, _V + 2], W[i, _V + 3], W[i, _V + 4], W[i, _V + 5]
+    r0, r1, r2, z0, z1, z2 = (W[i, _VR], W[i, _VR + 1], W[i, _VR + 2],
+                              W[i, _VR + 3], W[i, _VR + 4], W[i, _VR + 5])
+    x = _cross_motion(w0, w1, w2, u0, u1, u2, r0, r1, r2, z0, z1, z2)
+    a0, a1, a2 = W[i, _AR] + 0.5 * x[0], W[i, _AR + 1] + 0.5 * x[1], W[i, _AR + 2] + 0.5 * x[2]
+    a3, a4, a5 = W[i, _AR + 3] + 0.5 * x[3], W[i, _AR + 4] + 0.5 * x[4], W[i, _AR + 5] + 0.5 * x[5]
+    j = i
+    while j >= 0:
+        o = _J + 6 * j
+        s0, s1, s2, s3, s4, s5 = W[i, o], W[i, o + 1], W[i, o + 2], W[i, o + 3], W[i, o + 4], W[i, o + 5]
+        y1 = _project(s0, s1, s2, s3, s4, s5, a0, a1, a2, a3, a4, a5)
+        t = _cross_motion(w0, w1, w2, u0, u1, u2, s0, s1, s2, s3, s4, s5)
+        y2 = _project(t[0], t[1], t[2], t[3], t[4], t[5], r0, r1, r2, z0, z1, z2)
+        t = _cross_motion(r0, r1, r2, z0, z1, z2, s0, s1, s2, s3, s4, s5)
+        y3 = _project(t[0], t[1], t[2], t[3], t[4], t[5], w0, w1, w2, u0, u1, u2)
+        for k in range(10):
+            Y[j, col + k] = y1[k] - 0.5 * (y2[k] + y3[k])
+        j = model.parent[j]
+
+
+@jit(fastmath=_FM, _nrt=False)
+def tree_regressor(model, W, q, qd, v, vd, H):
+    """Slotine-Li regressor into ``H`` (n, 10 n + 10): ``H @ model.p = M vd + C(q, qd) v + g``.
+
+    Columns ``10 i .. 10 i + 9`` belong to body i (its parameters about frame i, see
+    :func:`_body_regressor`), the last 10 to the payload (its parameters about the payload
+    frame, mapped to the payload's body by ``model.payload_T``).
+    """
+    n = q.size
+    tree_placements(model, q, W)
+    _forward_pass(model, W, qd, v, vd, True, True, True)
+    for j in range(n):
+        for c in range(H.shape[1]):
+            H[j, c] = 0.0
+    _ancestor_axes(model, W, n)
+    for i in range(n):
+        _body_regressor(model, W, i, H, 10 * i)
     b = model.payload_body
     T = model.payload_T
     for j in range(n):
@@ -489,6 +504,48 @@ def tree_regressor(model, W, q, qd, v, vd, H):
             for k in range(lo, 10):
                 acc += H[j, 10 * b + k] * T[k, c]
             H[j, 10 * n + c] = acc
+
+
+@jit(fastmath=_FM, _nrt=False)
+def tree_regressor_terms(model, W, q, qd, v, vd, cols, Y, est, HB):
+    """What a robust law needs of (4) without forming H: ``est = H p`` and the columns ``cols`` of H.
+
+    ``est = M vd + C(q, qd) v + g`` by the modified RNEA (the identity ``H p = M vd + C v + g``,
+    module notes); ``HB[:, b] = H[:, cols[b]]`` from the regressors of the bodies those columns
+    belong to (:func:`_body_regressor`; the payload's through ``model.payload_T``). ``Y`` is an
+    (n, 10) scratch. Equal to :func:`tree_regressor` to rounding, at a fraction of its cost when
+    few columns are asked for (a law's bounds P weigh only the uncertain parameters).
+    """
+    n = q.size
+    tree_placements(model, q, W)
+    _tree_rnea_placed(model, W, qd, v, vd, True, True, True, est)
+    _ancestor_axes(model, W, n)
+    nb = cols.size
+    for j in range(n):
+        for b in range(nb):
+            HB[j, b] = 0.0
+    done = -1
+    for b in range(nb):
+        c = cols[b]
+        body = c // 10 if c < 10 * n else model.payload_body
+        if body != done:
+            for j in range(n):
+                for k in range(10):
+                    Y[j, k] = 0.0
+            _body_regressor(model, W, body, Y, 0)
+            done = body
+        if c < 10 * n:
+            for j in range(n):
+                HB[j, b] = Y[j, c % 10]
+        else:
+            c0 = c - 10 * n
+            lo = 0 if c0 == 0 else (1 if c0 < 4 else 4)
+            T = model.payload_T
+            for j in range(n):
+                acc = 0.0
+                for k in range(lo, 10):
+                    acc += Y[j, k] * T[k, c0]
+                HB[j, b] = acc
 
 
 @jit(fastmath=_FM)

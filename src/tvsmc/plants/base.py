@@ -19,7 +19,7 @@ from .._registry import define_role
 from .._validation import fmt
 
 __all__ = ["Manipulator", "as_joint_array", "check_mass_matrix", "plant_make_data", "plant_accel", "plant_mass", "plant_gravity",
-           "plant_inverse_dynamics", "plant_regressor"]
+           "plant_inverse_dynamics", "plant_regressor", "plant_regressor_terms"]
 
 
 def as_joint_array(x, name: str, n: int) -> np.ndarray:
@@ -289,9 +289,52 @@ def plant_regressor(model, data, q, qd, v, vd, H):
     _compiled_only("plant_regressor")
 
 
+def plant_regressor_terms(model, data, q, qd, v, vd, cols, work, est, HB):
+    """What a robust law needs of (4): ``est = H p`` (p the model's own) and ``HB[:, b] = H[:, cols[b]]``.
+
+    ``work``: an (n, m) scratch (the default forms H there; a tree needs no H: it takes ``est``
+    from the RNEA and only the asked-for columns). Compiled only.
+    """
+    _compiled_only("plant_regressor_terms")
+
+
 def _no_data(model):
     return 0
 
+
+def _regressor_terms_from_h(model, data, q, qd, v, vd, cols, work, est, HB):
+    # the default: the whole regressor, then its product with p and the asked-for columns
+    plant_regressor(model, data, q, qd, v, vd, work)
+    p = model.p
+    n, m = work.shape
+    for i in range(n):
+        acc = 0.0
+        for j in range(m):
+            acc += work[i, j] * p[j]
+        est[i] = acc
+        for b in range(cols.size):
+            HB[i, b] = work[i, cols[b]]
+
+
+def _regressor_terms_fallback(model, data, q, qd, v, vd, cols, work, est, HB):
+    # a plant written with raw @overload templates (not registered) forms H p_hat from its regressor
+    from numba.core import types
+
+    from .._registry import has_registered_model
+
+    if isinstance(model, types.BaseNamedTuple) and not has_registered_model("plant", model.instance_class):
+        return _regressor_terms_from_h
+
+
+def _install_regressor_terms_fallback():
+    from numba.extending import overload
+
+    from .._jit import OVERLOAD
+
+    overload(plant_regressor_terms, strict=False, **OVERLOAD)(_regressor_terms_fallback)
+
+
+_install_regressor_terms_fallback()
 
 define_role("plant", Manipulator, {
     "make_data": (plant_make_data, _no_data),
@@ -300,4 +343,5 @@ define_role("plant", Manipulator, {
     "gravity": (plant_gravity, None),
     "inverse_dynamics": (plant_inverse_dynamics, None),
     "regressor": (plant_regressor, None),
+    "regressor_terms": (plant_regressor_terms, _regressor_terms_from_h),
 }, doc="the arm: M(q) q'' + C(q, q') q' + g(q) = tau (1), linear in its parameters (4)")

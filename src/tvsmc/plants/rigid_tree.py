@@ -448,7 +448,11 @@ def _regressor(model, data, q, qd, v, vd, H):
     td.tree_regressor(model, data, q, qd, v, vd, H)
 
 
+def _regressor_terms(model, data, q, qd, v, vd, cols, work, est, HB):
+    td.tree_regressor_terms(model, data, q, qd, v, vd, cols, work, est, HB)  # work: (n, >= 10), as Y
+
+
 #: The compiled interface of the tree (registered as the plant ``urdf`` by :mod:`tvsmc.plants.urdf`,
 #: which also reads its scenario keys).
 KERNELS = {"make_data": _make_data, "accel": _accel, "mass": _mass, "gravity": _gravity,
-           "inverse_dynamics": _inverse_dynamics, "regressor": _regressor}
+           "inverse_dynamics": _inverse_dynamics, "regressor": _regressor, "regressor_terms": _regressor_terms}
