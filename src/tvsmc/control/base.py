@@ -151,8 +151,8 @@ class Controller(ABC):
        compiled interface from the law's functions; its configuration keys are its
        :func:`tvsmc.param` fields (``model`` is given by the scenario's plant).
 
-    Provided: :meth:`init` and :meth:`step`, which run the compiled interface from Python, and
-    :meth:`with_gain`.
+    Provided: :meth:`init` and :meth:`step`, which run the compiled interface from Python,
+    :meth:`stepper` (the step pre-bound, for a loop) and :meth:`with_gain`.
     """
 
     __slots__ = ("_step_entry", "_flat_entry")  # the compiled steps for this controller's types, found on first use
@@ -317,8 +317,27 @@ class Controller(ABC):
                              f"(got t0 = {t0}, q_meas = {fmt(q)}, qd_meas = {fmt(qd)})")
         return _init_alloc(self.compiled(), float(t0), q, qd, q_d, qd_d, qdd_d)
 
+    def stepper(self):
+        """A pre-bound :meth:`step` for a real-time loop: no allocation per call.
+
+        Returns
+        -------
+        Stepper
+            Its ``step(t, q_meas, qd_meas, reference, state)`` takes the inputs of
+            :meth:`step` and gives the same bits and errors, but returns the stepper's own
+            arrays ``(u, new_state, diag)``, overwritten by its next call (pass ``new_state``
+            back as ``state``). See :class:`tvsmc.control.stepper.Stepper`.
+        """
+        from .stepper import Stepper  # (numba extension types: registered on first use, not at import)
+
+        return Stepper(self)
+
     def step(self, t, q_meas, qd_meas, reference, state):
-        """One control period from Python (the loop's compiled code).
+        """One control period from Python (the loop's compiled code); for a loop, see :meth:`stepper`.
+
+        Each call returns new arrays (a caller may keep them); :meth:`stepper` returns an
+        object whose ``step`` writes into its own preallocated arrays instead, at about half
+        the cost per call.
 
         Parameters
         ----------
@@ -351,13 +370,7 @@ class Controller(ABC):
                 out = self._step_lists(t, q_meas, qd_meas, reference, state)
                 if out is not None:
                     return out
-            q, qd, q_d, qd_d, qdd_d = self._args(q_meas, qd_meas, reference)
-            st = state
-            if type(st) is not np.ndarray or _fingerprint(st) != _FP_VEC:
-                st = np.ascontiguousarray(state, dtype=np.float64)
-                if st.ndim != 1:
-                    raise ValueError(f"{type(self).__name__}.step: state must be the float array of shape "
-                                     f"({self.state_size},) that init() or step() returned, got shape {st.shape}")
+            q, qd, q_d, qd_d, qdd_d, st = self._step_args(q_meas, qd_meas, reference, state)
         t = float(t)
         try:
             entry, model, n, n_diag, size = self._step_entry
@@ -369,7 +382,22 @@ class Controller(ABC):
         code = entry(model, t, q, qd, q_d, qd_d, qdd_d, st, new_state, u, diag)
         if code == 0:
             return u, new_state, diag
-        name = type(self).__name__
+        self._step_error(code, t, q, qd, q_d, qd_d, qdd_d, st)
+
+    def _step_args(self, q_meas, qd_meas, reference, state):
+        """The general path of :meth:`step`: the five inputs and the state as float64 C vectors, or a ValueError."""
+        q, qd, q_d, qd_d, qdd_d = self._args(q_meas, qd_meas, reference)
+        st = state
+        if type(st) is not np.ndarray or _fingerprint(st) != _FP_VEC:
+            st = np.ascontiguousarray(state, dtype=np.float64)
+            if st.ndim != 1:
+                raise ValueError(f"{type(self).__name__}.step: state must be the float array of shape "
+                                 f"({self.state_size},) that init() or step() returned, got shape {st.shape}")
+        return q, qd, q_d, qd_d, qdd_d, st
+
+    def _step_error(self, code, t, q, qd, q_d, qd_d, qdd_d, st):
+        """Raise the ValueError of the compiled step's code (1 a size, 2 not finite, 3 the state's size)."""
+        name, n = type(self).__name__, self.n
         if code == 1:
             for field, x in zip(_INPUTS, (q, qd, q_d, qd_d, qdd_d)):
                 if x.shape != (n,):
