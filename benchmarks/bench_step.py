@@ -1,16 +1,23 @@
-"""``Controller.step`` from Python (issue 19 item 3): per-call time for every law, arrays and lists.
+"""``Controller.step`` and ``Controller.stepper().step`` from Python (issue 19 item 3): per-call time, every law.
 
 For each law of the two-link arm (every registered law of the package; the eight of
 ``tests/test_laws.py`` with their tuned gains, the others with their defaults), after warm-up, the
-median over batches of 500 calls of ``ctl.step(t, q, qd, (q_d, qd_d, qdd_d), state)`` with
+median over batches of 500 calls, the variants interleaved batch by batch in one process (so the
+ratios see the same load), of
 
-* ``arrays``: float64 NumPy vectors (the fast path);
-* ``lists``: Python lists of floats (the list path);
+* ``step``: ``ctl.step(t, q, qd, (q_d, qd_d, qdd_d), state)``, fresh outputs on every call;
+* ``stepper``: ``stepper.step(...)`` with the same arguments, ``stepper = ctl.stepper()``, which
+  writes into its own preallocated outputs (the state passed is its own ``new_state``, the
+  real-time pattern);
 
-and, in the same process and interleaved, two floors that no Python-side step can beat: a
-compiled no-op called with the same arguments (``entry floor``: numba's unboxing of the
-model and the nine arrays), and three ``np.empty`` (the fresh outputs). Target: <= 2 us per
-call for every law and both input kinds. The paper's control period is 81.92 us.
+each with float64 NumPy vectors (``arrays``) and with Python lists of floats (``lists``), and the
+ratio stepper/step. Floors, measured the same way: a compiled no-op called with ``step``'s
+arguments (``step floor``: numba's unboxing of the model and the ten arrays), three ``np.empty``
+(``step``'s fresh outputs), and the stepper's own floors: a no-op compiled entry with its
+arguments (the context handle, t and six arrays: ``stepper floor``), and for lists the packing
+of the five lists into its buffer plus a no-op with (handle, t, state) (``list floor``). Target:
+<= 2 us per call for every law and both input kinds (met by the stepper; ``step`` itself keeps
+allocating). The paper's control period is 81.92 us.
 
 Run from the repository root::
 
@@ -64,48 +71,85 @@ def _noop(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
     return 0
 
 
-def per_call(fn, calls: int, batch: int = 500) -> float:
-    for _ in range(2000):
-        fn()
-    ts = []
-    for _ in range(max(1, calls // batch)):
-        t0 = time.perf_counter()
-        for _ in range(batch):
+@numba.njit(nogil=False, _nrt=False)
+def _noop_ctx(ctx, t, q, qd, q_d, qd_d, qdd_d, state):
+    return 0
+
+
+@numba.njit(nogil=False, _nrt=False)
+def _noop_ctx_flat(ctx, t, state):
+    return 0
+
+
+def _entry(disp, *args):
+    disp(*args)
+    return disp.overloads[tuple(numba.typeof(a) for a in args)].entry_point
+
+
+def per_call(fns, calls: int, batch: int = 500) -> list[float]:
+    """Median time per call [us] of each function, their batches interleaved."""
+    for fn in fns:
+        for _ in range(2000):
             fn()
-        ts.append((time.perf_counter() - t0) / batch)
-    return statistics.median(ts) * 1e6
+    ts = [[] for _ in fns]
+    for _ in range(max(1, calls // batch)):
+        for fn, out in zip(fns, ts):
+            t0 = time.perf_counter()
+            for _ in range(batch):
+                fn()
+            out.append((time.perf_counter() - t0) / batch)
+    return [statistics.median(x) * 1e6 for x in ts]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=100_000)
     args = ap.parse_args(argv)
-    print(f"Controller.step benchmark: python {sys.version.split()[0]}, numba {numba.__version__}, cpus {os.cpu_count()}, "
-          f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"Controller.step / stepper benchmark: python {sys.version.split()[0]}, numba {numba.__version__}, "
+          f"cpus {os.cpu_count()}, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     q, qd = Q0 + 0.1, np.array([0.2, -0.1])
     ref = (Q0 + 1.0, np.zeros(2), np.zeros(2))
     ql, qdl, refl = q.tolist(), qd.tolist(), tuple(r.tolist() for r in ref)
     rows = []
-    worst = 0.0
     for name, ctl in laws().items():
         st = ctl.init(0.0, q, qd, ref)
+        stepper = ctl.stepper()
+        own = stepper.new_state
+        own[:] = st
         model = ctl.compiled()
         outs = (np.empty(st.size), np.empty(2), np.empty((len(ctl.diag_names), 2)))
-        _noop(model, 0.0, q, qd, *ref, st, *outs)
-        entry = next(iter(_noop.overloads.values())) if len(_noop.overloads) == 1 else \
-            _noop.overloads[tuple(numba.typeof(a) for a in (model, 0.0, q, qd, *ref, st, *outs))]
-        noop = entry.entry_point
-        a = per_call(lambda: ctl.step(1e-3, q, qd, ref, st), args.calls)
-        lst = per_call(lambda: ctl.step(1e-3, ql, qdl, refl, st), args.calls)
-        fl = per_call(lambda: noop(model, 1e-3, q, qd, *ref, st, *outs), args.calls)
-        em = per_call(lambda: (np.empty(st.size), np.empty(2), np.empty((len(ctl.diag_names), 2))), args.calls)
-        worst = max(worst, a, lst)
-        rows.append((name, a, lst, fl, em))
-    print(f"{'law':<22} {'arrays us':>9} {'lists us':>9} {'entry floor':>11} {'3 empty':>8} {'arrays/target':>13} "
-          f"{'lists/target':>12}")
-    for name, a, lst, fl, em in rows:
-        print(f"{name:<22} {a:9.2f} {lst:9.2f} {fl:11.2f} {em:8.2f} {a / TARGET_US:13.2f} {lst / TARGET_US:12.2f}")
-    print(f"worst: {worst:.2f} us per call, target <= {TARGET_US} us: {'PASS' if worst <= TARGET_US else 'MISS'}")
+        noop = _entry(_noop, model, 0.0, q, qd, *ref, st, *outs)
+        ctx = stepper._ctx
+        noop_ctx = _entry(_noop_ctx, ctx, 0.0, q, qd, *ref, st)
+        noop_flat = _entry(_noop_ctx_flat, ctx, 0.0, st)
+        pack, x = stepper._pack, stepper._x
+        n_diag = len(ctl.diag_names)
+
+        def list_floor():
+            pack(x, 0, *ql, *qdl, *refl[0], *refl[1], *refl[2])
+            return noop_flat(ctx, 1e-3, own)
+
+        times = per_call([
+            lambda: ctl.step(1e-3, q, qd, ref, st),
+            lambda: stepper.step(1e-3, q, qd, ref, own),
+            lambda: ctl.step(1e-3, ql, qdl, refl, st),
+            lambda: stepper.step(1e-3, ql, qdl, refl, own),
+            lambda: noop(model, 1e-3, q, qd, *ref, st, *outs),
+            lambda: (np.empty(st.size), np.empty(2), np.empty((n_diag, 2))),
+            lambda: noop_ctx(ctx, 1e-3, q, qd, *ref, own),
+            list_floor,
+        ], args.calls)
+        rows.append((name, *times))
+    print(f"{'law':<24} {'step arrays':>11} {'stepper':>8} {'ratio':>6} {'step lists':>10} {'stepper':>8} {'ratio':>6} "
+          f"{'step floor':>10} {'3 empty':>8} {'stepper floor':>13} {'list floor':>10}   [us per call]")
+    for name, a, sa, lst, sl, fl, em, sfl, lfl in rows:
+        print(f"{name:<24} {a:11.2f} {sa:8.2f} {sa / a:6.2f} {lst:10.2f} {sl:8.2f} {sl / lst:6.2f} {fl:10.2f} {em:8.2f} "
+              f"{sfl:13.2f} {lfl:10.2f}")
+    worst_step = max(max(r[1], r[3]) for r in rows)
+    worst = max(max(r[2], r[4]) for r in rows)
+    print(f"worst Controller.step: {worst_step:.2f} us per call (fresh outputs on every call)")
+    print(f"worst stepper.step: {worst:.2f} us per call, target <= {TARGET_US} us: "
+          f"{'PASS' if worst <= TARGET_US else 'MISS'}")
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 
