@@ -21,7 +21,12 @@ allocating). The paper's control period is 81.92 us.
 
 Run from the repository root::
 
-    PYTHONPATH=src python benchmarks/bench_step.py [--calls 100000]
+    PYTHONPATH=src python benchmarks/bench_step.py [--calls 100000] [--ablate]
+
+``--ablate`` also times, for the GSMC law, the alternatives the stepper was chosen from: its
+bare compiled entry, the same through numba's dispatcher, with reference counting, with the
+law's scratch allocated per call, with the model, scratch and outputs as arguments instead of
+a context, the arrays copied into the 5 n buffer in Python, and three ways to convert lists.
 """
 
 from __future__ import annotations
@@ -101,9 +106,81 @@ def per_call(fns, calls: int, batch: int = 500) -> list[float]:
     return [statistics.median(x) * 1e6 for x in ts]
 
 
+def ablation(calls: int) -> None:
+    """The alternatives the stepper was chosen from, for the GSMC law: bare compiled entries and input copies."""
+    from tvsmc.control.base import _step_checked, ctrl_make_data
+    from tvsmc.control.stepper import _context_open
+
+    @numba.njit(nogil=False)
+    def run_nrt(ctx, t, q, qd, q_d, qd_d, qdd_d, state):  # the stepper's entry with reference counting
+        model, data, x, u, new_state, diag = _context_open(ctx)
+        return _step_checked(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag)
+
+    @numba.njit(nogil=False)
+    def run_alloc(ctx, t, q, qd, q_d, qd_d, qdd_d, state):  # ... and the law's scratch allocated per call
+        model, data, x, u, new_state, diag = _context_open(ctx)
+        return _step_checked(model, ctrl_make_data(model, u.size), t, q, qd, q_d, qd_d, qdd_d, state, new_state, u,
+                             diag)
+
+    @numba.njit(nogil=False, _nrt=False)
+    def run_args(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):  # no context: all as arguments
+        return _step_checked(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag)
+
+    @numba.njit
+    def make_data(model, n):
+        return ctrl_make_data(model, n)
+
+    name, ctl = next(iter(laws().items()))
+    q, qd = Q0 + 0.1, np.array([0.2, -0.1])
+    ref = (Q0 + 1.0, np.zeros(2), np.zeros(2))
+    ql, qdl, refl = q.tolist(), qd.tolist(), tuple(r.tolist() for r in ref)
+    stepper = ctl.stepper()
+    st = stepper.new_state
+    st[:] = ctl.init(0.0, q, qd, ref)
+    ctx, run, flat, x, pack = stepper._ctx, stepper._run, stepper._flat, stepper._x, stepper._pack
+    model, data = ctl.compiled(), make_data(ctl.compiled(), 2)
+    u, diag = stepper.u, stepper.diag
+    nrt = _entry(run_nrt, ctx, 1e-3, q, qd, *ref, st)
+    alloc = _entry(run_alloc, ctx, 1e-3, q, qd, *ref, st)
+    args = _entry(run_args, model, data, 1e-3, q, qd, *ref, st, st, u, diag)
+    q_d, qd_d, qdd_d = ref
+
+    def copy_in():
+        x[0:2] = q
+        x[2:4] = qd
+        x[4:6] = q_d
+        x[6:8] = qd_d
+        x[8:10] = qdd_d
+        return flat(ctx, 1e-3, st)
+
+    variants = {
+        "stepper.step (arrays)": lambda: stepper.step(1e-3, q, qd, ref, st),
+        "its entry alone (handle, t, 6 arrays; no refcounts)": lambda: run(ctx, 1e-3, q, qd, q_d, qd_d, qdd_d, st),
+        "the same through numba's dispatcher": lambda: stepper_dispatch(ctx, 1e-3, q, qd, q_d, qd_d, qdd_d, st),
+        "the entry with reference counting": lambda: nrt(ctx, 1e-3, q, qd, q_d, qd_d, qdd_d, st),
+        "... and the scratch allocated per call": lambda: alloc(ctx, 1e-3, q, qd, q_d, qd_d, qdd_d, st),
+        "no context: model, scratch, outputs as arguments": lambda: args(model, data, 1e-3, q, qd, q_d, qd_d, qdd_d, st,
+                                                                          st, u, diag),
+        "arrays copied into the 5n buffer, then (handle, t, state)": copy_in,
+        "stepper.step (lists)": lambda: stepper.step(1e-3, ql, qdl, refl, st),
+        "lists: struct.pack_into the buffer": lambda: pack(x, 0, *ql, *qdl, *refl[0], *refl[1], *refl[2]),
+        "lists: x[:] = the joined list": lambda: x.__setitem__(slice(None), [*ql, *qdl, *refl[0], *refl[1], *refl[2]]),
+        "lists: np.array of the joined list": lambda: np.array([*ql, *qdl, *refl[0], *refl[1], *refl[2]], np.float64),
+        "the type fingerprint of the six arrays": lambda: _fingerprint((q, qd, q_d, qd_d, qdd_d, st)),
+    }
+    from tvsmc.control.stepper import _run as stepper_dispatch
+    from numba._dispatcher import compute_fingerprint as _fingerprint
+
+    times = per_call(list(variants.values()), calls)
+    print(f"\nablation, {name} (us per call, interleaved):")
+    for label, t in zip(variants, times):
+        print(f"  {label:<60} {t:6.2f}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=100_000)
+    ap.add_argument("--ablate", action="store_true", help="also time the alternatives (GSMC)")
     args = ap.parse_args(argv)
     print(f"Controller.step / stepper benchmark: python {sys.version.split()[0]}, numba {numba.__version__}, "
           f"cpus {os.cpu_count()}, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
@@ -150,6 +227,8 @@ def main(argv=None) -> int:
     print(f"worst Controller.step: {worst_step:.2f} us per call (fresh outputs on every call)")
     print(f"worst stepper.step: {worst:.2f} us per call, target <= {TARGET_US} us: "
           f"{'PASS' if worst <= TARGET_US else 'MISS'}")
+    if args.ablate:
+        ablation(args.calls)
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 

@@ -109,12 +109,19 @@ def _context_new(typingctx, addr, fields):
 
 @intrinsic
 def _context_open(typingctx, ctx):
-    """The stored tuple (model, data, x, u, new_state, diag) of a context (borrowed: no reference counting)."""
+    """The stored tuple (model, data, x, u, new_state, diag) of a context.
+
+    A new reference in a function with reference counting; without (``_nrt=False``, the
+    steps), the arrays are borrowed from the context, which holds them.
+    """
     if not isinstance(ctx, StepperContextType):
         return None
 
     def codegen(context, builder, sig, args):
-        return context.unpack_value(builder, ctx.fields, _fields_ptr(context, builder, ctx.fields, args[0]))
+        val = context.unpack_value(builder, ctx.fields, _fields_ptr(context, builder, ctx.fields, args[0]))
+        if context.enable_nrt:
+            context.nrt.incref(builder, ctx.fields, val)
+        return val
 
     return ctx.fields(ctx), codegen
 
