@@ -6,7 +6,8 @@ law's own class). The law's module registers, with ``numba.extending.overload`` 
 :func:`tvsmc._jit.is_model`, implementations of the compiled interface below for that class.
 The sampled-data loop (:mod:`tvsmc.sim.kernel`) and :meth:`Controller.step` (for real
 hardware, one period at a time from Python) both call exactly that interface, so what runs in
-simulation is what runs on the robot.
+simulation is what runs on the robot; :meth:`Controller.stepper` pre-binds the step to its own
+preallocated outputs for a real-time loop (:mod:`tvsmc.control.stepper`).
 
 Compiled interface (``model`` is ``compiled()``; all arrays float64; nothing allocated in
 ``ctrl_init`` and ``ctrl_update``):

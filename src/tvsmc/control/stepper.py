@@ -220,8 +220,10 @@ class Stepper:
     Notes
     -----
     Only ``new_state`` may be passed back into :meth:`step` (as ``state``); passing ``u`` or
-    ``diag`` (or views of them) as an input reads values that the step overwrites. A stepper
-    pickles (and copies) as a new stepper of the same controller, with new buffers.
+    ``diag`` (or views of them) as an input reads values that the step overwrites. One stepper
+    serves one loop: two threads stepping the same stepper share its buffers (make one stepper
+    per thread). A stepper pickles (and copies) as a new stepper of the same controller, with
+    new buffers. A refused step (a ``ValueError``) writes nothing.
 
     Examples
     --------
@@ -241,16 +243,15 @@ class Stepper:
     True
     """
 
-    __slots__ = ("controller", "u", "new_state", "diag", "_ctx", "_run", "_flat", "_x", "_out", "_n", "_pack",
-                 "_finalizer", "__weakref__")
+    __slots__ = ("_controller", "_ns", "_ctx", "_run", "_flat", "_x", "_out", "_n", "_pack", "_finalizer",
+                 "__weakref__")
 
     def __init__(self, controller):
         n, size, n_diag = controller.n, controller.state_size, len(controller.diag_names)
         buf, ctx, x, u, new_state, diag = _make_context(controller.compiled(), n, size, n_diag)
         ctx.buf = buf
         vec = types.float64[::1]
-        self.controller = controller
-        self.u, self.new_state, self.diag = u, new_state, diag
+        self._controller, self._ns = controller, new_state
         self._ctx, self._x, self._n = ctx, x, n
         self._out = (u, new_state, diag)
         # the machine-code entries for the context's type: no dispatch per call
@@ -259,6 +260,26 @@ class Stepper:
         self._pack = struct.Struct(f"@{5 * n}d").pack_into
         self._finalizer = weakref.finalize(self, _free_context, ctx)
         self._finalizer.atexit = False  # at exit the process's memory goes anyway
+
+    @property
+    def controller(self):
+        """The law this stepper runs."""
+        return self._controller
+
+    @property
+    def u(self):
+        """The torque command buffer, shape (n,): the first output of :meth:`step`."""
+        return self._out[0]
+
+    @property
+    def new_state(self):
+        """The state buffer, shape (state_size,): the second output of :meth:`step`."""
+        return self._out[1]
+
+    @property
+    def diag(self):
+        """The diagnostics buffer, shape (len(diag_names), n): the third output of :meth:`step`."""
+        return self._out[2]
 
     def __reduce__(self):
         return type(self), (self.controller,)
@@ -303,7 +324,7 @@ class Stepper:
             n = self._n
             if (type(qd_meas) in _SEQ and type(q_d) in _SEQ and type(qd_d) in _SEQ and type(qdd_d) in _SEQ
                     and len(q_meas) == n and len(qd_meas) == n and len(q_d) == n and len(qd_d) == n
-                    and (state is self.new_state or type(state) is _ND and _fingerprint(state) == _FP_VEC)):
+                    and (state is self._ns or type(state) is _ND and _fingerprint(state) == _FP_VEC)):
                 try:
                     self._pack(self._x, 0, *q_meas, *qd_meas, *q_d, *qd_d, *qdd_d)  # (qdd_d's length: the count)
                 except (struct.error, TypeError, ValueError, OverflowError):
@@ -323,7 +344,7 @@ class Stepper:
 
     def _general(self, t, q_meas, qd_meas, reference, state):
         """Any other input (and every failing call): :meth:`Controller.step`'s conversions and errors."""
-        ctl = self.controller
+        ctl = self._controller
         q, qd, q_d, qd_d, qdd_d, st = ctl._step_args(q_meas, qd_meas, reference, state)
         t = float(t)
         code = self._run(self._ctx, t, q, qd, q_d, qd_d, qdd_d, st)
