@@ -105,6 +105,9 @@ def test_stepper_accepts_what_step_accepts(name):
         (np.repeat(q, 2)[::2], qd, ref, st),                                  # strided
         (list(q), list(qd), tuple(list(r) for r in ref), st.tolist()),        # a list state
         (q, qd, ref, st.astype(np.float32).astype(np.float64)),
+        (list(q), list(qd), tuple(list(r) for r in ref), st.astype(np.float32)),  # lists, a float32 state
+        (list(q), list(qd), tuple(list(r) for r in ref), (100 * st).astype(np.int64)),  # ... an int64 state
+        (q, qd, ref, (100 * st).astype(np.int64)),
     ]
     for i, (a, b, r, s) in enumerate(variants):
         expected = ctl.step(t, a, b, r, s)
