@@ -21,12 +21,14 @@ allocating). The paper's control period is 81.92 us.
 
 Run from the repository root::
 
-    PYTHONPATH=src python benchmarks/bench_step.py [--calls 100000] [--ablate]
+    PYTHONPATH=src python benchmarks/bench_step.py [--calls 100000] [--ablate] [--ur5]
 
 ``--ablate`` also times, for the GSMC law, the alternatives the stepper was chosen from: its
 bare compiled entry, the same through numba's dispatcher, with reference counting, with the
 law's scratch allocated per call, with the model, scratch and outputs as arguments instead of
 a context, the arrays copied into the 5 n buffer in Python, and three ways to convert lists.
+``--ur5`` adds the UR5 of ``bench_tree.py`` (n = 6; not a target row: there the law's own
+arithmetic, RNEA and regressor, is most of the call).
 """
 
 from __future__ import annotations
@@ -177,10 +179,40 @@ def ablation(calls: int) -> None:
         print(f"  {label:<60} {t:6.2f}")
 
 
+def ur5(calls: int) -> None:
+    """ctl.step and the stepper for the UR5 of ``bench_tree.py`` (n = 6, GSMC with the payload regressor)."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import bench_tree
+
+    ctl = bench_tree.experiment().controller
+    n = ctl.n
+    q, qd = bench_tree.Q0 + 0.1, np.full(n, 0.2)
+    ref = (bench_tree.Q0 + 0.3, np.zeros(n), np.zeros(n))
+    ql, qdl, refl = q.tolist(), qd.tolist(), tuple(r.tolist() for r in ref)
+    st = ctl.init(0.0, q, qd, ref)
+    stepper = ctl.stepper()
+    own = stepper.new_state
+    own[:] = st
+    ctx = stepper._ctx
+    noop_ctx = _entry(_noop_ctx, ctx, 0.0, q, qd, *ref, st)
+    a, sa, lst, sl, entry, fl = per_call([
+        lambda: ctl.step(1e-3, q, qd, ref, st),
+        lambda: stepper.step(1e-3, q, qd, ref, own),
+        lambda: ctl.step(1e-3, ql, qdl, refl, st),
+        lambda: stepper.step(1e-3, ql, qdl, refl, own),
+        lambda: stepper._run(ctx, 1e-3, q, qd, *ref, own),
+        lambda: noop_ctx(ctx, 1e-3, q, qd, *ref, own),
+    ], calls)
+    print(f"\nUR5 (n = 6), GSMC with the payload regressor [us per call]: step arrays {a:.2f}, stepper {sa:.2f} "
+          f"(ratio {sa / a:.2f}); step lists {lst:.2f}, stepper {sl:.2f} (ratio {sl / lst:.2f}); the stepper's "
+          f"compiled entry alone {entry:.2f} (the law itself: {entry - fl:.2f} over a no-op's {fl:.2f})")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=100_000)
     ap.add_argument("--ablate", action="store_true", help="also time the alternatives (GSMC)")
+    ap.add_argument("--ur5", action="store_true", help="also the UR5 of bench_tree.py (needs tvsmc[urdf])")
     args = ap.parse_args(argv)
     print(f"Controller.step / stepper benchmark: python {sys.version.split()[0]}, numba {numba.__version__}, "
           f"cpus {os.cpu_count()}, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
@@ -229,6 +261,8 @@ def main(argv=None) -> int:
           f"{'PASS' if worst <= TARGET_US else 'MISS'}")
     if args.ablate:
         ablation(args.calls)
+    if args.ur5:
+        ur5(args.calls)
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 

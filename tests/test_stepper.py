@@ -17,6 +17,7 @@ import importlib
 import math
 import pickle
 import weakref
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +27,7 @@ from tvsmc import (ComputedTorque, ConventionalSMC, FastTerminalSMC, Nonsingular
 from tvsmc._registry import components
 from tvsmc.control.stepper import Stepper
 
+PLUGINS = Path(__file__).resolve().parent / "plugins"
 ARM = TwoLinkArm(payload=0.2)
 Q0 = np.array([-math.pi / 2, 0.0])
 _TUNED = {
@@ -216,6 +218,27 @@ def test_a_dropped_stepper_releases_what_its_context_holds():
     del stepper
     gc.collect()
     assert probe() is None
+
+
+def test_a_plugin_laws_stepper_is_keyed_to_the_plugins_file(monkeypatch):
+    """The stepper's compiled entries of a law from outside the package carry its file in their
+    cache key (:func:`tvsmc._jit.plugin_sources`: an edit to it is a miss, never stale code)."""
+    monkeypatch.syspath_prepend(str(PLUGINS))
+    import scaled_pd
+
+    from tvsmc._jit import plugin_sources
+    from tvsmc.control.stepper import _run, _run_flat
+
+    ctl = scaled_pd.ScaledPD(ARM, Kp=3.0)
+    stepper = ctl.stepper()
+    t, q, qd, ref = _inputs(1)
+    st = ctl.init(t, q, qd, ref)
+    lref = tuple(list(r) for r in ref)
+    for e, g in zip(ctl.step(t, q, qd, ref, st), stepper.step(t, list(q), list(qd), lref, st)):
+        np.testing.assert_array_equal(g, e)
+    for disp in (_run, _run_flat):
+        sig = next(s for s in disp.overloads if s[0] == stepper._ctx.nbtype)
+        assert [Path(p).name for p, _ in plugin_sources(sig)] == ["scaled_pd.py"], disp
 
 
 def test_docstring_examples():
