@@ -9,6 +9,14 @@ numba unboxes the law's compiled model (a tuple of arrays) and ten arrays per ca
 step is the same :func:`tvsmc.control.base._step_checked` that :meth:`Controller.step`
 calls: the same machine code and the same bits.
 
+The entries run without reference counting (``_nrt=False``): numba then unboxes an array
+argument without allocating a record for it, which halves the cost of passing the arrays; the
+law's scratch persists from call to call, as in the compiled loop (``ctrl_update`` writes it
+before reading it: the bits are those of a fresh scratch, tested for every law). Lists are
+packed into the context's buffer by one ``struct.pack_into``; anything else (other
+array-likes, and every call that fails) takes :meth:`Controller.step`'s general path, its
+conversions and its errors. ``benchmarks/bench_step.py --ablate`` times these choices.
+
 The context is a compiled value of type :class:`StepperContextType` stored in a buffer that
 holds references to every array in it; a finalizer releases them when the stepper goes away.
 """
@@ -18,7 +26,6 @@ from __future__ import annotations
 import struct
 import weakref
 
-import numba
 import numpy as np
 from numba.core import cgutils, types
 from numba.extending import NativeValue, box, intrinsic, models, register_model, typeof_impl, unbox
