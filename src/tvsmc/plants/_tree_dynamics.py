@@ -548,13 +548,14 @@ def tree_regressor_terms(model, W, q, qd, v, vd, cols, Y, est, HB):
                 HB[j, b] = acc
 
 
-@jit(fastmath=_FM)
 def parameter_transform(R, p):
     """The 10 x 10 matrix T with ``pi_parent = T pi_child`` for a frame at (R, p) in its parent.
 
     Column k is :func:`_inertia_to_parent` applied to the unit vector e_k (the map is linear
-    in the parameters).
+    in the parameters). Run once per tree, by the Python of that compiled helper: compiling it
+    cost 4.9 s of a first UR5 run (issue 19).
     """
+    R, p = np.asarray(R, dtype=float), np.asarray(p, dtype=float)
     W = np.zeros((1, _J + 7))
     for r in range(3):
         for c in range(3):
@@ -567,7 +568,7 @@ def parameter_transform(R, p):
         e[:] = 0.0
         e[k] = 1.0
         col[:] = 0.0
-        _inertia_to_parent(W, 0, e, col)
+        _inertia_to_parent.py_func(W, 0, e, col)
         T[:, k] = col
     return T
 
