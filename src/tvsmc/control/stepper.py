@@ -6,7 +6,7 @@ numba unboxes the law's compiled model (a tuple of arrays) and ten arrays per ca
 ``ctrl_make_data(model, n)``, a (5 n,) input buffer for the list path, and the outputs ``u``,
 ``new_state``, ``diag``) lives in compiled memory, and each call passes only a handle to it
 (an address, unboxed in a few nanoseconds), the time, the inputs and the state. The compiled
-step is the same :func:`tvsmc.control.base._step_checked` that :meth:`Controller.step`
+step is the same :func:`tvsmc.control._interface._step_checked` that :meth:`Controller.step`
 calls: the same machine code and the same bits.
 
 The entries run without reference counting (``_nrt=False``): numba then unboxes an array
@@ -31,7 +31,7 @@ from numba.core import cgutils, types
 from numba.extending import NativeValue, box, intrinsic, models, register_model, typeof_impl, unbox
 
 from .._jit import jit
-from .base import _FP_SIX, _FP_VEC, _fingerprint, _step_checked, ctrl_make_data
+from ._interface import _FP_SIX, _FP_VEC, _fingerprint, _step_checked, ctrl_make_data
 
 __all__ = ["Stepper", "StepperContextType"]
 
