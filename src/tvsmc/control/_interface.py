@@ -19,14 +19,10 @@ from .._jit import jit
 
 __all__ = ["ctrl_state_size", "ctrl_make_data", "ctrl_init", "ctrl_update"]
 
-_INPUTS = ("q_meas", "qd_meas", "q_d", "qd_d", "qdd_d")
-_F64 = np.dtype(np.float64)
 #: numba's type fingerprint of a writable, C-contiguous 1-D float64 array (checked in C, about
 #: a third of the time of the equivalent attribute checks in Python)
 _FP_VEC = _fingerprint(np.empty(2))
 _FP_SIX = _fingerprint((np.empty(2),) * 6)  # the same for a tuple of six such arrays
-_ENTRIES = ("_step_entry", "_flat_entry")  # per-process machine-code entries: never pickled
-_SEQ = (list, tuple)
 
 
 def _compiled_only(name):

@@ -31,15 +31,19 @@ import numpy as np
 
 from .._registry import define_role
 from .._validation import fmt
-from ._interface import (_ENTRIES, _F64, _FP_SIX, _FP_VEC, _INPUTS, _SEQ, _fingerprint, _init_alloc,  # noqa: F401
-                         _step_checked, _step_flat, _step_into, ctrl_init, ctrl_make_data, ctrl_state_size,
-                         ctrl_update)
+from ._interface import (_FP_SIX, _FP_VEC, _fingerprint, _init_alloc, _step_checked,  # noqa: F401
+                         _step_flat, _step_into, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update)
 
 __all__ = ["Controller", "ctrl_state_size", "ctrl_make_data", "ctrl_init", "ctrl_update"]
 
 # a law registers with tvsmc.register("controller", name, model=..., state_size=..., make_data=...,
 # init=..., update=...): plain functions with the signatures of the module docstring; the stubs and
 # the compiled step live in tvsmc.control._interface
+
+_INPUTS = ("q_meas", "qd_meas", "q_d", "qd_d", "qdd_d")
+_F64 = np.dtype(np.float64)
+_ENTRIES = ("_step_entry", "_flat_entry")  # per-process machine-code entries: never pickled
+_SEQ = (list, tuple)
 
 
 class Controller(ABC):
