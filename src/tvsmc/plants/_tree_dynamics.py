@@ -520,12 +520,8 @@ def tree_regressor_terms(model, W, q, qd, v, vd, cols, Y, est, HB):
     tree_placements(model, q, W)
     _tree_rnea_placed(model, W, qd, v, vd, True, True, True, est)
     _ancestor_axes(model, W, n)
-    nb = cols.size
-    for j in range(n):
-        for b in range(nb):
-            HB[j, b] = 0.0
     done = -1
-    for b in range(nb):
+    for b in range(cols.size):   # every row of HB[:, b] is written below (Y is zero off the ancestors)
         c = cols[b]
         body = c // 10 if c < 10 * n else model.payload_body
         if body != done:
