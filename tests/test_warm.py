@@ -73,3 +73,52 @@ def test_unknown_name_is_a_named_error(capsys):
 def test_bad_workers_is_a_named_error(capsys, workers):
     assert main(["warm", "step", "--workers", workers]) == 2
     assert "workers = " in capsys.readouterr().err
+
+
+def _record_jobs(monkeypatch, tmp_path):
+    """warm() into a cache folder of its own, with each combination's compile recorded, not run."""
+    import numba
+
+    import tvsmc.warm as wm
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    ran = []
+    monkeypatch.setattr(wm, "_run_job", lambda name, i, step=True: (ran.append((name, i, step)), (name, i, 0.0))[1])
+    return wm, ran
+
+
+def test_a_warm_up_of_every_builtin_covers_each_one(monkeypatch, tmp_path):
+    wm, ran = _record_jobs(monkeypatch, tmp_path)
+    out = wm.warm(["step"], workers=1, step=False)
+    assert not out["already_warm"] and ran == [("step", 0, False)]
+    ran.clear()
+    out = wm.warm(["payload"], workers=1, step=False)    # another name's stamp does not cover payload
+    assert not out["already_warm"] and ran and {n for n, _, _ in ran} == {"payload"}
+    ran.clear()
+    every = wm.warm(None, workers=1, step=False)           # every built-in, without the Python step
+    assert every["combinations"] == len(ran) == len(wm.jobs()[0])
+    ran.clear()
+    for name in ("tf", "compare"):
+        assert wm.warm([name], workers=1, step=False)["already_warm"]
+    assert ran == []
+    # ... but not a warm-up that also wants the Python step
+    assert not wm.warm(["tf"], workers=1, step=True)["already_warm"]
+    assert ran and all(step for _, _, step in ran)
+
+
+def test_reproduce_warms_its_builtins_first_on_its_workers(monkeypatch, tmp_path, capsys):
+    import tvsmc.warm as wm
+    calls = []
+
+    def fake_warm(names, workers=None, step=True, progress=None, force=False):
+        calls.append((list(names), workers, step))
+        return {"combinations": 0, "skipped": [], "seconds": 0.0, "already_warm": True}
+
+    monkeypatch.setattr(wm, "warm", fake_warm)
+    assert main(["reproduce", "step", "--warm-workers", "2", "--no-figures", "--out", str(tmp_path / "r")]) == 0
+    assert calls == [(["step"], 2, False)]
+    calls.clear()
+    assert main(["reproduce", "step", "--warm-workers", "1", "--no-figures", "--out", str(tmp_path / "s")]) == 0
+    assert calls == []                                      # one worker: the runs compile as they go
+    assert main(["reproduce", "step", "--warm-workers", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--warm-workers = 0 is invalid" in err and calls == []

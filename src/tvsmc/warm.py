@@ -134,6 +134,12 @@ def stamp_path(names: list[str] | None = None) -> Path:
     return Path(root) / f"tvsmc-warm-{package_stamp()[:16]}-{which}.done"
 
 
+def _covering(stamp: Path, step: bool) -> list[Path]:
+    """Stamps whose warm-up covers the one of ``stamp``: itself, and a warm-up of every built-in
+    (with the Python step, or without it when ``step`` is off)."""
+    return [stamp, stamp_path(None), *(() if step else (stamp_path(["*", "--no-step"]),))]
+
+
 def warm(names: list[str] | None = None, workers: int | None = None, force: bool = False,
          progress: Callable[[str], None] | None = None, step: bool = True) -> dict:
     """Compile the loop for every distinct component combination of the built-ins, in parallel.
@@ -165,7 +171,7 @@ def warm(names: list[str] | None = None, workers: int | None = None, force: bool
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ValueError(f"warm: workers = {workers!r} is invalid: must be an integer >= 1")
     stamp = stamp_path(names if step else [*(names or ["*"]), "--no-step"])
-    if stamp.exists() and not force:
+    if not force and any(p.exists() for p in _covering(stamp, step)):
         return {"combinations": 0, "skipped": [], "seconds": 0.0, "already_warm": True}
     t0 = time.perf_counter()
     todo, skipped = jobs(names)

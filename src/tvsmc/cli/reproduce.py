@@ -23,7 +23,41 @@ def add_commands(sub) -> None:
                                    "and summary.json. Exit status 1 if a claim fails.")
     r.add_argument("names", nargs="*", metavar="NAME", help="scenario names or 'all' (default: all)")
     add_output_options(r)
+    r.add_argument("--warm-workers", type=int, default=None, metavar="N",
+                   help="processes that first compile the loops of the named built-ins in parallel, when the "
+                        "cache does not hold them yet (default: the number of CPUs; 1: compile as the runs go)")
     r.set_defaults(func=cmd_reproduce)
+
+
+def warm_first(names: list[str], args) -> None:
+    """Compile the loops of the built-ins ``names`` ahead, on ``--warm-workers`` processes.
+
+    A first run compiles one loop per combination of component types, which holds the GIL; on
+    several processes the combinations compile side by side (:func:`tvsmc.warm.warm`, without the
+    laws' Python step). Nothing happens when the cache is warm for these sources (the warm-up's
+    stamp), with one worker, or for names the warm-up does not know (the studies' own runners).
+    A failed warm-up is reported on stderr and the runs compile as they go.
+    """
+    import os
+
+    from .. import warm as wm
+
+    workers = (os.cpu_count() or 1) if args.warm_workers is None else args.warm_workers
+    if isinstance(workers, bool) or workers < 1:
+        raise ValueError(f"reproduce: --warm-workers = {workers!r} is invalid: must be an integer >= 1")
+    known = set(wm._builtins())
+    names = [n for n in names if n in known]
+    if workers == 1 or not names:
+        return
+    say = (lambda line: None) if args.json else (lambda line: print(f"tvsmc: compiled {line}", file=sys.stderr))
+    try:
+        out = wm.warm(names, workers=workers, step=False, progress=say)
+    except Exception as exc:  # the runs below compile what is missing, and report their own errors
+        print(f"tvsmc: the warm-up failed ({type(exc).__name__}: {exc}); compiling as the runs go", file=sys.stderr)
+        return
+    if not out["already_warm"] and not args.json:
+        print(f"tvsmc: compiled {out['combinations']} combinations on {min(workers, out['combinations'])} processes "
+              f"in {out['seconds']:.1f} s (once for these sources)", file=sys.stderr)
 
 
 def names(requested: list[str]) -> list[str]:
@@ -73,6 +107,7 @@ def cmd_reproduce(args) -> int:
     todo = names(rest) if rest or every or not named else []  # every name checked before anything runs
     parts = [(None, lambda: run_scenarios([scenarios.load(n) for n in todo], args))] if todo or every or not named \
         else []
+    warm_first([*todo, *comparisons], args)
     parts += [("comparisons", lambda n=n: reproduce_builtin(n, args)) for n in comparisons]
     parts += [("promises", lambda n=n: reproduce_promise(n, args)) for n in promises]
     parts += [("studies", lambda n=n: run_study(n, args)) for n in studies]
