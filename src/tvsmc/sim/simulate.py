@@ -197,8 +197,16 @@ def _records(R: int, n: int, n_diag: int, reuse: bool) -> dict:
         cached = getattr(_BUFFERS, "rec", None)
         if cached is not None and cached["t"].shape[0] == R and cached["diag"].shape[1:] == (n_diag, n):
             return cached
-    rec = dict(t=np.empty(R), q=np.empty((R, n)), qd=np.empty((R, n)), q_meas=np.empty((R, n)),
-               qd_meas=np.empty((R, n)), u_cmd=np.empty((R, n)), u=np.empty((R, n)), diag=np.empty((R, n_diag, n)))
+    # one block, cut into C-contiguous views: the allocator then hands the same pages to the next
+    # run (eight arrays of this size were each trimmed from the heap when freed, and every run
+    # paid their first-touch page faults again: 2.2 ms on the paper's 1 s run, benchmarks/bench_closed_loop.py (a))
+    block = np.empty(R * (1 + 6 * n + n_diag * n))
+    rec = {"t": block[:R]}
+    o = R
+    for name in ("q", "qd", "q_meas", "qd_meas", "u_cmd", "u"):
+        rec[name] = block[o:o + R * n].reshape(R, n)
+        o += R * n
+    rec["diag"] = block[o:].reshape(R, n_diag, n)
     if reuse:
         _BUFFERS.rec = rec
     return rec
