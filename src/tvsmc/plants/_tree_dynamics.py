@@ -393,28 +393,29 @@ def tree_accel(model, W, q, qd, tau, out):
     _tree_crba_placed(model, W, L)
     for i in range(n):
         out[i] = tau[i] - out[i]
-    # in-place Cholesky M = L L^T (lower triangle)
+    # in-place Cholesky M = L L^T (lower triangle); the diagonal holds 1 / L_jj, so the two
+    # triangular solves multiply where they would divide (one division per column, not three)
     for j in range(n):
         d = L[j, j]
         for k in range(j):
             d -= L[j, k] * L[j, k]
-        d = math.sqrt(d)
-        L[j, j] = d
+        inv = 1.0 / math.sqrt(d)
+        L[j, j] = inv
         for i in range(j + 1, n):
             s = L[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / d
+            L[i, j] = s * inv
     for i in range(n):
         s = out[i]
         for k in range(i):
             s -= L[i, k] * out[k]
-        out[i] = s / L[i, i]
+        out[i] = s * L[i, i]
     for i in range(n - 1, -1, -1):
         s = out[i]
         for k in range(i + 1, n):
             s -= L[k, i] * out[k]
-        out[i] = s / L[i, i]
+        out[i] = s * L[i, i]
 
 
 # ---------------------------------------------------------------------- regressor
