@@ -96,6 +96,9 @@ def test_a_warm_up_of_every_builtin_covers_each_one(monkeypatch, tmp_path):
     ran.clear()
     every = wm.warm(None, workers=1, step=False)           # every built-in, without the Python step
     assert every["combinations"] == len(ran) == len(wm.jobs()[0])
+    # the chattering study's estimators (differentiator, observer) are in no other built-in
+    assert {"chattering", "compare", "compare_ur5"} <= {n for n, _, _ in ran}
+    assert wm.jobs(["compare_promise"])[1] == []          # its [promise] table is not read as cases
     ran.clear()
     for name in ("tf", "compare"):
         assert wm.warm([name], workers=1, step=False)["already_warm"]

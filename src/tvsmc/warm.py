@@ -4,8 +4,8 @@ A first run in a fresh environment spends nearly all of its time compiling: numb
 machine-code loop per combination of component types (plant, law, sensor, actuator, delay,
 disturbance, integrator) and keeps it in its disk cache (``NUMBA_CACHE_DIR``, or the package's
 ``__pycache__``), keyed to every source file of the package (:mod:`tvsmc._jit`). :func:`warm`
-does that work ahead, for every distinct combination that the built-in scenarios and
-comparisons use, on several processes at once (compiling holds the GIL, processes do not share
+does that work ahead, for every distinct combination that the built-in scenarios, the
+chattering study, the comparisons and the promise comparison use, on several processes at once (compiling holds the GIL, processes do not share
 it), so that ``tvsmc reproduce ...``, a user's first ``simulate`` of the same parts and a test
 session start from a warm cache. Each combination runs a four-period experiment with the
 scenario's own parts; what it compiles is the same machine code as the full run's (the
@@ -38,7 +38,7 @@ def _scenario_doc(name: str) -> dict:
     from . import scenarios
 
     doc = tomllib.loads(scenarios.text(name))
-    for table in ("compare", "sweep", "tune"):  # the comparison's and studies' own tables: not cases
+    for table in ("compare", "sweep", "tune", "chattering", "promise"):  # the runners' own tables: not cases
         doc.pop(table, None)
     return doc
 
@@ -46,7 +46,7 @@ def _scenario_doc(name: str) -> dict:
 def _builtins() -> list[str]:
     from . import scenarios
 
-    return [*scenarios.names(), *scenarios.COMPARISONS]
+    return [*scenarios.names(), *scenarios.RUNNERS, *scenarios.COMPARISONS, *scenarios.PROMISES]
 
 
 def _short(ex):

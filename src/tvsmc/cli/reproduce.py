@@ -35,7 +35,7 @@ def warm_first(names: list[str], args) -> None:
     A first run compiles one loop per combination of component types, which holds the GIL; on
     several processes the combinations compile side by side (:func:`tvsmc.warm.warm`, without the
     laws' Python step). Nothing happens when the cache is warm for these sources (the warm-up's
-    stamp), with one worker, or for names the warm-up does not know (the studies' own runners).
+    stamp), with one worker, or for names the warm-up does not know.
     A failed warm-up is reported on stderr and the runs compile as they go.
     """
     import os
@@ -107,7 +107,7 @@ def cmd_reproduce(args) -> int:
     todo = names(rest) if rest or every or not named else []  # every name checked before anything runs
     parts = [(None, lambda: run_scenarios([scenarios.load(n) for n in todo], args))] if todo or every or not named \
         else []
-    warm_first([*todo, *comparisons], args)
+    warm_first([*todo, *comparisons, *promises, *studies], args)
     parts += [("comparisons", lambda n=n: reproduce_builtin(n, args)) for n in comparisons]
     parts += [("promises", lambda n=n: reproduce_promise(n, args)) for n in promises]
     parts += [("studies", lambda n=n: run_study(n, args)) for n in studies]

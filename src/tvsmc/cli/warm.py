@@ -21,7 +21,7 @@ def add_commands(sub) -> None:
                                    "distinct combination of components in the built-in scenarios and comparisons "
                                    "(or the NAMEs given) into numba's disk cache, on several processes. Later runs "
                                    "of the same parts load the machine code instead of compiling it.")
-    w.add_argument("names", nargs="*", metavar="NAME", help="built-in scenarios or comparisons (default: all)")
+    w.add_argument("names", nargs="*", metavar="NAME", help="built-in scenarios, studies or comparisons (default: all)")
     w.add_argument("--workers", type=int, default=None, help="processes (default: the number of CPUs)")
     w.add_argument("--force", action="store_true", help="compile even if these sources were warmed already")
     w.add_argument("--no-step", action="store_true", help="skip the laws' Python step (Controller.step)")
