@@ -64,10 +64,34 @@ def _full_sym(M):
     return np.triu(M) + np.triu(M, 1).T
 
 
+# every kind of revolute axis the placements treat apart: +-x, +-y, +-z and two unaligned ones
+_AXES = ("1 0 0", "0 -1 0", "0 0 1", "-1 0 0", "0 1 0", "0 0 -1", "0.36 0.48 0.8", "0 0.6 -0.8")
+
+
+def _axes_urdf(path) -> str:
+    """A chain of len(_AXES) revolute joints, one per axis kind, with rotated, offset origins and
+    full (off-diagonal) link inertias, so that every term of a placement is exercised."""
+    rng = np.random.default_rng(7)
+    parts = ['<?xml version="1.0"?>', '<robot name="axes">', '  <link name="l0"/>']
+    for i, axis in enumerate(_AXES, start=1):
+        rpy = " ".join(f"{x:.3f}" for x in rng.uniform(-1.5, 1.5, 3))
+        xyz = " ".join(f"{x:.3f}" for x in rng.uniform(-0.2, 0.2, 3))
+        com = " ".join(f"{x:.3f}" for x in rng.uniform(-0.1, 0.1, 3))
+        parts.append(f'  <link name="l{i}"><inertial><origin xyz="{com}" rpy="0.3 -0.2 0.1"/><mass value="{1 + 0.2 * i}"/>'
+                     f'<inertia ixx="0.02" ixy="0.002" ixz="-0.001" iyy="0.03" iyz="0.0015" izz="0.025"/></inertial></link>')
+        parts.append(f'  <joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
+                     f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>'
+                     '<limit lower="-3" upper="3" effort="50" velocity="3"/></joint>')
+    parts.append("</robot>")
+    path.write_text("\n".join(parts))
+    return str(path)
+
+
 @pytest.fixture(scope="module")
-def robots():
+def robots(tmp_path_factory):
     """(name, tree, pinocchio model) for UR5, the Panda arm (fingers locked), the full Panda
-    (prismatic fingers, one unaligned) and the two-link URDF (continuous joints)."""
+    (prismatic fingers, one unaligned), the two-link URDF (continuous joints) and a chain with
+    every kind of revolute axis (_AXES)."""
     out = []
     ur5 = _robot_path(UR5)
     out.append(("ur5", from_urdf(ur5), pin.buildModelFromUrdf(ur5)))
@@ -78,6 +102,8 @@ def robots():
     out.append(("panda-arm", from_urdf(panda, lock_joints=FINGERS), reduced))
     out.append(("panda-full", from_urdf(panda), full))
     out.append(("two-link", from_urdf(TWO_LINK_URDF, payload_frame="tip"), pin.buildModelFromUrdf(str(TWO_LINK_URDF))))
+    axes = _axes_urdf(tmp_path_factory.mktemp("axes") / "axes.urdf")
+    out.append(("axes", from_urdf(axes), pin.buildModelFromUrdf(axes)))
     return out
 
 
