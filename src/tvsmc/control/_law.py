@@ -15,7 +15,7 @@ import numpy as np
 
 from .._jit import jit
 from .._validation import as_float_array, require
-from ..plants.base import Manipulator, check_mass_matrix, plant_regressor
+from ..plants.base import Manipulator, check_mass_matrix, plant_regressor_terms
 
 __all__ = ["require_model", "parameter_bounds", "odd_exponent", "switch", "robust_model_torque", "SWITCHING", "D_DOC", "P_DOC"]
 
@@ -97,20 +97,19 @@ def switch(s, phi, sign_mode):
 
 
 @jit
-def robust_model_torque(plant, pdata, q, qd, a, P, D, H, u, gamma):
+def robust_model_torque(plant, pdata, q, qd, a, P, cols, D, H, HB, u, gamma):
     """u = H(q, q', q', a) p_hat = M_hat a + C_hat q' + g_hat and gamma = D + |H| P, per joint.
 
     The model-based part of the terminal laws: the commanded acceleration ``a`` through the
     model (eq. (4) of Lu, Chiu and Chen 2010 with v = q'), and the torque-level bound
     gamma_i = D_i + sum_j |H_ij| P_j on the model error and the disturbance (as in GSMC (6)).
+    Only the columns ``cols`` of H, the j with P_j > 0, are formed (the others add nothing
+    to gamma): :func:`~tvsmc.plants.base.plant_regressor_terms`, which on a tree takes
+    H p_hat from the RNEA. ``H``: its (n, m) scratch; ``HB``: (n, cols.size).
     """
-    plant_regressor(plant, pdata, q, qd, qd, a, H)
-    p_hat = plant.p
+    plant_regressor_terms(plant, pdata, q, qd, qd, a, cols, H, u, HB)
     for i in range(q.size):
-        est = 0.0
         g = D[i]
-        for j in range(P.size):
-            est += H[i, j] * p_hat[j]
-            g += abs(H[i, j]) * P[j]
-        u[i] = est
+        for b in range(cols.size):
+            g += abs(HB[i, b]) * P[cols[b]]
         gamma[i] = g

@@ -58,10 +58,11 @@ class FTSMCModel(NamedTuple):
     D: np.ndarray
     P: np.ndarray            # (m,)
     plant: tuple
+    cols: np.ndarray         # (k,) int64: the j with P_j > 0, the only columns of H that gamma weighs
 
 
 @jit(inline="always")
-def ftsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma):
+def ftsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma, HB):
     """One period of the nonsingular fast terminal SMC (module docstring); diag row 0 is s."""
     n = q.size
     l1, l2, sign_mode = model.lam1, model.lam2, model.sign_mode
@@ -75,17 +76,18 @@ def ftsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma):
         diag[0, i] = s
         a[i] = qdd_d[i] - (1.0 + k1 * l1 * apow(e, l1 - 1.0)) * spow(ed, 2.0 - l2) / (k2 * l2) \
             - K[i] * s - eta[i] * switch(s, phi[i], sign_mode)
-    robust_model_torque(model.plant, pdata, q, qd, a, model.P, model.D, H, u, gamma)
+    robust_model_torque(model.plant, pdata, q, qd, a, model.P, model.cols, model.D, H, HB, u, gamma)
     for i in range(n):
         u[i] -= gamma[i] * switch(diag[0, i], phi[i], sign_mode)
 
 
 def _make_data(model, n):
-    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
+    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n),
+            np.empty((n, model.cols.size)))
 
 
 def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    ftsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
+    ftsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3], data[4])
 
 
 @register("controller", "fast_terminal", model=FTSMCModel, state_size=0, make_data=_make_data, update=_update)
@@ -149,7 +151,7 @@ class FastTerminalSMC(Controller):
         object.__setattr__(self, "lam2", lam2)
         object.__setattr__(self, "_compiled_cache", FTSMCModel(
             SWITCHING[self.switching] == 1, lam1, lam2, vals["k1"], vals["k2"], vals["K"], vals["eta"], vals["phi"],
-            vals["D"], vals["P"], plant))
+            vals["D"], vals["P"], plant, np.flatnonzero(vals["P"] > 0).astype(np.int64)))
 
     @property
     def n(self) -> int:

@@ -56,6 +56,7 @@ class ISMCModel(NamedTuple):
     D: np.ndarray
     P: np.ndarray            # (m,)
     plant: tuple
+    cols: np.ndarray         # (k,) int64: the j with P_j > 0, the only columns of H that gamma weighs
 
 
 @jit(inline="always")
@@ -70,7 +71,7 @@ def ismc_init(model, t0, q, qd, q_d, qd_d, state):
 
 
 @jit(inline="always")
-def ismc_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, a, H, gamma):
+def ismc_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, a, H, gamma, HB):
     """One period of integral SMC, (1)-(5) of the module; diag rows s, z."""
     n = q.size
     dt = t - state[0]
@@ -86,7 +87,7 @@ def ismc_update(model, pdata, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, d
         new_state[1 + i] = z
         new_state[1 + n + i] = w
     new_state[0] = t
-    robust_model_torque(model.plant, pdata, q, qd, a, model.P, model.D, H, u, gamma)     # (4)-(5)
+    robust_model_torque(model.plant, pdata, q, qd, a, model.P, model.cols, model.D, H, HB, u, gamma)     # (4)-(5)
     for i in range(n):
         u[i] -= gamma[i] * switch(diag[0, i], model.phi[i], model.sign_mode)
 
@@ -96,7 +97,8 @@ def _state_size(model, n):
 
 
 def _make_data(model, n):
-    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
+    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n),
+            np.empty((n, model.cols.size)))
 
 
 def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
@@ -104,7 +106,7 @@ def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
 
 
 def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    ismc_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1], data[2], data[3])
+    ismc_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1], data[2], data[3], data[4])
 
 
 @register("controller", "integral_smc", model=ISMCModel, state_size=_state_size, make_data=_make_data, init=_init, update=_update)
@@ -167,7 +169,7 @@ class IntegralSMC(Controller):
             object.__setattr__(self, k, v)
         object.__setattr__(self, "_compiled_cache", ISMCModel(
             SWITCHING[self.switching] == 1, vals["Kp"], vals["Kd"], vals["eta"], vals["phi"], vals["D"], vals["P"],
-            plant))
+            plant, np.flatnonzero(vals["P"] > 0).astype(np.int64)))
 
     @property
     def n(self) -> int:

@@ -57,10 +57,11 @@ class NTSMCModel(NamedTuple):
     D: np.ndarray
     P: np.ndarray            # (m,)
     plant: tuple
+    cols: np.ndarray         # (k,) int64: the j with P_j > 0, the only columns of H that gamma weighs
 
 
 @jit(inline="always")
-def ntsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma):
+def ntsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma, HB):
     """One period of NTSMC (module docstring); diag row 0 is s."""
     n = q.size
     r, sign_mode = model.r, model.sign_mode
@@ -72,17 +73,18 @@ def ntsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma):
         s = e + spow(ed, r) / beta
         diag[0, i] = s
         a[i] = qdd_d[i] - beta * spow(ed, 2.0 - r) / r - K[i] * s - eta[i] * switch(s, phi[i], sign_mode)
-    robust_model_torque(model.plant, pdata, q, qd, a, model.P, model.D, H, u, gamma)
+    robust_model_torque(model.plant, pdata, q, qd, a, model.P, model.cols, model.D, H, HB, u, gamma)
     for i in range(n):
         u[i] -= gamma[i] * switch(diag[0, i], phi[i], sign_mode)
 
 
 def _make_data(model, n):
-    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
+    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n),
+            np.empty((n, model.cols.size)))
 
 
 def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    ntsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
+    ntsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3], data[4])
 
 
 def ntsmc_sliding_time(e_r, beta: float, p: int, q: int):
@@ -173,7 +175,7 @@ class NonsingularTerminalSMC(Controller):
         for k, v in vals.items():
             object.__setattr__(self, k, v)
         object.__setattr__(self, "_compiled_cache", NTSMCModel(
-            SWITCHING[self.switching] == 1, self.p / self.q, vals["beta"], vals["K"], vals["eta"], vals["phi"], vals["D"], vals["P"], plant))
+            SWITCHING[self.switching] == 1, self.p / self.q, vals["beta"], vals["K"], vals["eta"], vals["phi"], vals["D"], vals["P"], plant, np.flatnonzero(vals["P"] > 0).astype(np.int64)))
 
     @property
     def n(self) -> int:

@@ -63,10 +63,11 @@ class TSMCModel(NamedTuple):
     P: np.ndarray            # (m,)
     e_min: float
     plant: tuple
+    cols: np.ndarray         # (k,) int64: the j with P_j > 0, the only columns of H that gamma weighs
 
 
 @jit(inline="always")
-def tsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma):
+def tsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma, HB):
     """One period of terminal SMC (module docstring); diag row 0 is s."""
     n = q.size
     r, e_min, sign_mode = model.r, model.e_min, model.sign_mode
@@ -79,17 +80,18 @@ def tsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma):
         diag[0, i] = s
         factor = apow(max(abs(e), e_min), r - 1.0)
         a[i] = qdd_d[i] - beta * r * factor * ed - K[i] * s - eta[i] * switch(s, phi[i], sign_mode)
-    robust_model_torque(model.plant, pdata, q, qd, a, model.P, model.D, H, u, gamma)
+    robust_model_torque(model.plant, pdata, q, qd, a, model.P, model.cols, model.D, H, HB, u, gamma)
     for i in range(n):
         u[i] -= gamma[i] * switch(diag[0, i], phi[i], sign_mode)
 
 
 def _make_data(model, n):
-    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n))
+    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n),
+            np.empty((n, model.cols.size)))
 
 
 def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
-    tsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3])
+    tsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3], data[4])
 
 
 @register("controller", "terminal", model=TSMCModel, state_size=0, make_data=_make_data, update=_update)
@@ -152,7 +154,7 @@ class TerminalSMC(Controller):
         object.__setattr__(self, "e_min", e_min)
         object.__setattr__(self, "_compiled_cache", TSMCModel(
             SWITCHING[self.switching] == 1, self.q / self.p, vals["beta"], vals["K"], vals["eta"], vals["phi"], vals["D"], vals["P"], e_min,
-            plant))
+            plant, np.flatnonzero(vals["P"] > 0).astype(np.int64)))
 
     @property
     def n(self) -> int:
