@@ -44,6 +44,7 @@ import pinocchio as pin
 from tvsmc import Experiment, Hardware, SimulationConfig, SlidingModeController, StepReference, simulate
 from tvsmc._jit import jit
 from tvsmc.forcing.time_varying import tv_alpha, tv_state
+from tvsmc.plants import _tree_aba as aba
 from tvsmc.plants import _tree_dynamics as td
 from tvsmc.plants.urdf import from_urdf
 
@@ -154,11 +155,11 @@ def _loop_accel(model, q, qd, tau, N):
 
 @jit
 def _loop_aba(model, q, qd, tau, N):
-    W = td.tree_aba_work(q.size)
+    W = aba.tree_aba_work(q.size)
     out = np.empty(q.size)
     for _ in range(N):
         q[0] += 1e-12
-        td.tree_aba(model, W, q, qd, tau, out)
+        aba.tree_aba(model, W, q, qd, tau, out)
     return out
 
 

@@ -560,11 +560,11 @@ def test_unaligned_axes_and_a_branch_match_pinocchio(tmp_path):
 
 def test_articulated_body_algorithm_matches_pinocchio(robots):
     """tree_aba (the measured alternative to CRBA + Cholesky) on a chain and a branched tree."""
-    from tvsmc.plants import _tree_dynamics as td
+    from tvsmc.plants import _tree_aba as aba
 
     for name, tree, model in robots[:3]:
         data = model.createData()
-        W, out = td.tree_aba_work(tree.n), np.empty(tree.n)
+        W, out = aba.tree_aba_work(tree.n), np.empty(tree.n)
         for q, qd, _, _, tau in _states(tree.n, 3, seed=19):
-            td.tree_aba(tree.compiled(), W, q, qd, tau, out)
+            aba.tree_aba(tree.compiled(), W, q, qd, tau, out)
             assert _rel(out, pin.aba(model, data, q, qd, tau)) < REL, name
