@@ -4,6 +4,7 @@
   with a compiled model and a symmetric positive definite mass matrix (and, for the laws that
   use it, a regressor);
 * :func:`parameter_bounds`: bounds P on |p_hat - p| by parameter name or as an array;
+* :func:`uncertain_columns`: the j with P_j > 0, the columns of H that gamma weighs;
 * :func:`odd_exponent`: p, q odd positive integers with a ratio in a given interval;
 * :func:`switch` (compiled): sgn(s) or sat(s / phi), the switching term of every sliding law;
 * :func:`robust_model_torque` (compiled): M_hat a + C_hat q' + g_hat and the torque bound gamma.
@@ -17,7 +18,7 @@ from .._jit import jit
 from .._validation import as_float_array, require
 from ..plants.base import Manipulator, check_mass_matrix, plant_regressor_terms
 
-__all__ = ["require_model", "parameter_bounds", "odd_exponent", "switch", "robust_model_torque", "SWITCHING", "D_DOC", "P_DOC"]
+__all__ = ["require_model", "parameter_bounds", "uncertain_columns", "odd_exponent", "switch", "robust_model_torque", "SWITCHING", "D_DOC", "P_DOC"]
 
 SWITCHING = {"sat": 0, "sign": 1}
 #: Meaning of the robust-term keys shared by the model-based laws (their ``param`` docs).
@@ -76,6 +77,11 @@ def parameter_bounds(owner: str, P, names) -> np.ndarray:
             raise ValueError(f"{owner}: P has shape {arr.shape}, expected ({len(names)},) for parameters {list(names)}")
     require(arr >= 0, owner, "P", arr, "be >= 0")
     return arr.astype(float)
+
+
+def uncertain_columns(P: np.ndarray) -> np.ndarray:
+    """The j with P_j > 0 (int64): the only columns of the regressor that gamma = D + |H| P weighs."""
+    return np.flatnonzero(np.asarray(P) > 0).astype(np.int64)
 
 
 def odd_exponent(owner: str, p, q, lo: float, hi: float, what: str) -> tuple[int, int]:

@@ -38,7 +38,8 @@ from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_make_data
 from ._fracpow import apow, spow
-from ._law import D_DOC, P_DOC, SWITCHING, parameter_bounds, require_model, robust_model_torque, switch
+from ._law import (D_DOC, P_DOC, SWITCHING, parameter_bounds, require_model, robust_model_torque, switch,
+                   uncertain_columns)
 from .base import Controller
 
 __all__ = ["FastTerminalSMC", "FTSMCModel", "ftsmc_update"]
@@ -151,7 +152,7 @@ class FastTerminalSMC(Controller):
         object.__setattr__(self, "lam2", lam2)
         object.__setattr__(self, "_compiled_cache", FTSMCModel(
             SWITCHING[self.switching] == 1, lam1, lam2, vals["k1"], vals["k2"], vals["K"], vals["eta"], vals["phi"],
-            vals["D"], vals["P"], plant, np.flatnonzero(vals["P"] > 0).astype(np.int64)))
+            vals["D"], vals["P"], plant, uncertain_columns(vals["P"])))
 
     @property
     def n(self) -> int:

@@ -42,7 +42,7 @@ from ..forcing.time_varying import tv_alpha, tv_state
 from ..forcing.zero import zero_state
 from ..plants.base import Manipulator, check_mass_matrix, plant_make_data, plant_mass, plant_regressor_terms
 from ._implicit import DISCRETISATIONS, check_discretisation, implicit_switch_i
-from ._law import P_DOC
+from ._law import P_DOC, uncertain_columns
 from .base import Controller
 
 __all__ = ["SlidingModeController", "GSMCModel", "gsmc_init", "gsmc_update", "FORCING_KINDS"]
@@ -332,7 +332,7 @@ class SlidingModeController(Controller):
             object.__setattr__(self, name, arr)
         kind = np.full(n, float(FORCING_KINDS[self.forcing]))
         model = GSMCModel(SWITCHING[self.switching] == 1, self.discretisation == "implicit", np.stack([kind, c, K, D, phi, tf, tn]), P,
-                          self.model.compiled(), np.flatnonzero(P > 0).astype(np.int64))
+                          self.model.compiled(), uncertain_columns(P))
         object.__setattr__(self, "_compiled_cache", model)
 
     @classmethod

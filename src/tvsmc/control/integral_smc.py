@@ -39,7 +39,7 @@ from .._params import params_eq, params_hash
 from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_make_data
-from ._law import SWITCHING, parameter_bounds, require_model, robust_model_torque, switch
+from ._law import SWITCHING, parameter_bounds, require_model, robust_model_torque, switch, uncertain_columns
 from .base import Controller
 
 __all__ = ["IntegralSMC", "ISMCModel", "ismc_update"]
@@ -169,7 +169,7 @@ class IntegralSMC(Controller):
             object.__setattr__(self, k, v)
         object.__setattr__(self, "_compiled_cache", ISMCModel(
             SWITCHING[self.switching] == 1, vals["Kp"], vals["Kd"], vals["eta"], vals["phi"], vals["D"], vals["P"],
-            plant, np.flatnonzero(vals["P"] > 0).astype(np.int64)))
+            plant, uncertain_columns(vals["P"])))
 
     @property
     def n(self) -> int:

@@ -39,7 +39,8 @@ from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_make_data
 from ._fracpow import spow
-from ._law import D_DOC, P_DOC, SWITCHING, odd_exponent, parameter_bounds, require_model, robust_model_torque, switch
+from ._law import (D_DOC, P_DOC, SWITCHING, odd_exponent, parameter_bounds, require_model, robust_model_torque,
+                   switch, uncertain_columns)
 from .base import Controller
 
 __all__ = ["NonsingularTerminalSMC", "NTSMCModel", "ntsmc_update", "ntsmc_sliding_time", "ntsmc_reaching_bound"]
@@ -175,7 +176,7 @@ class NonsingularTerminalSMC(Controller):
         for k, v in vals.items():
             object.__setattr__(self, k, v)
         object.__setattr__(self, "_compiled_cache", NTSMCModel(
-            SWITCHING[self.switching] == 1, self.p / self.q, vals["beta"], vals["K"], vals["eta"], vals["phi"], vals["D"], vals["P"], plant, np.flatnonzero(vals["P"] > 0).astype(np.int64)))
+            SWITCHING[self.switching] == 1, self.p / self.q, vals["beta"], vals["K"], vals["eta"], vals["phi"], vals["D"], vals["P"], plant, uncertain_columns(vals["P"])))
 
     @property
     def n(self) -> int:

@@ -44,7 +44,8 @@ from .._registry import param, register
 from .._validation import per_joint
 from ..plants.base import Manipulator, plant_make_data
 from ._fracpow import apow, spow
-from ._law import D_DOC, P_DOC, SWITCHING, odd_exponent, parameter_bounds, require_model, robust_model_torque, switch
+from ._law import (D_DOC, P_DOC, SWITCHING, odd_exponent, parameter_bounds, require_model, robust_model_torque,
+                   switch, uncertain_columns)
 from .base import Controller
 
 __all__ = ["TerminalSMC", "TSMCModel", "tsmc_update"]
@@ -154,7 +155,7 @@ class TerminalSMC(Controller):
         object.__setattr__(self, "e_min", e_min)
         object.__setattr__(self, "_compiled_cache", TSMCModel(
             SWITCHING[self.switching] == 1, self.q / self.p, vals["beta"], vals["K"], vals["eta"], vals["phi"], vals["D"], vals["P"], e_min,
-            plant, np.flatnonzero(vals["P"] > 0).astype(np.int64)))
+            plant, uncertain_columns(vals["P"])))
 
     @property
     def n(self) -> int:
