@@ -10,13 +10,14 @@ bits, fresh output arrays on every call, and the same named errors.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pickle
 
 import numpy as np
 import pytest
 
-from tvsmc import (ComputedTorque, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
+from tvsmc import (ComputedTorque, Controller, ConventionalSMC, FastTerminalSMC, NonsingularTerminalSMC, PDGravity,
                    SlidingModeController, SuperTwistingSMC, TerminalSMC, TwoLinkArm)
 
 ARM = TwoLinkArm(payload=0.2)
@@ -106,8 +107,29 @@ def test_list_path_errors_name_the_field(name):
         ctl.step(t, list(q), list(qd), lref, st[:-1])
 
 
-def test_pickled_controller_carries_no_machine_code_entry():
-    ctl = _laws()["gsmc"]
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Unslotted(Controller):
+    """A law written as a plain frozen dataclass (a ``__dict__``, no slots of its own) around a
+    built-in one: pickled by :meth:`Controller.__getstate__`, where a slots dataclass pickles its
+    fields with the dataclass's own."""
+
+    inner: Controller
+    note: str = "mine"
+
+    n = property(lambda self: self.inner.n)
+    state_size = property(lambda self: self.inner.state_size)
+    diag_names = property(lambda self: self.inner.diag_names)
+
+    def compiled(self):
+        return self.inner.compiled()
+
+    def to_dict(self):
+        return {"note": self.note, **self.inner.to_dict()}
+
+
+@pytest.mark.parametrize("name", ["gsmc", "unslotted"])
+def test_pickled_controller_carries_no_machine_code_entry(name):
+    ctl = _laws()["gsmc"] if name == "gsmc" else _Unslotted(_laws()["pd_gravity"])
     t, q, qd, ref = _inputs(2)
     st = ctl.init(t, q, qd, ref)
     ctl.step(t, q, qd, ref, st)
@@ -115,4 +137,6 @@ def test_pickled_controller_carries_no_machine_code_entry():
     assert hasattr(ctl, "_step_entry") and hasattr(ctl, "_flat_entry")
     clone = pickle.loads(pickle.dumps(ctl))
     assert not hasattr(clone, "_step_entry") and not hasattr(clone, "_flat_entry")
+    if name == "unslotted":
+        assert clone.note == "mine" and type(clone.inner) is PDGravity     # its __dict__ is pickled
     np.testing.assert_array_equal(clone.step(t, q, qd, ref, st)[0], ctl.step(t, q, qd, ref, st)[0])

@@ -1,9 +1,12 @@
 """``tvsmc warm`` / :func:`tvsmc.warm.warm`: after it, the same parts run without compiling.
 
-Checked in fresh interpreters with an empty ``NUMBA_CACHE_DIR``: warm the ``step`` scenario,
-then a new process runs the scenario's full 1 s case and numba's own counters of the loop
+Checked in fresh interpreters with an empty ``NUMBA_CACHE_DIR``: warm a user's two experiments
+(one with a plug-in law) on two processes and the ``step`` scenario, then a new process runs the
+scenario's full 1 s case and the plug-in's, and numba's own counters of the loop
 (``run_closed_loop.stats``) show cache hits and no miss; a second ``warm`` returns at once (its
-stamp); a name that is not a built-in is a one-line error with exit status 2.
+stamp); a name that is not a built-in is a one-line error with exit status 2. ``tvsmc simulate``
+and ``tvsmc compare`` warm a file's combinations first when there are two or more
+(:func:`tvsmc.cli.common.warm_cases`).
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -19,8 +24,8 @@ from tvsmc.cli import main
 from tvsmc.warm import jobs
 
 
-def _py(code: str, cache) -> str:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+def _py(code: str, cache, env: dict | None = None) -> str:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), **(env or {}))
     p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=1200)
     assert p.returncode == 0, p.stderr
     return p.stdout.strip().splitlines()[-1]
@@ -42,24 +47,52 @@ def test_distinct_combinations_of_the_builtins():
     assert len({label for _, _, label in todo}) == len(todo)
 
 
+PLUGINS = Path(__file__).resolve().parent / "plugins"
+
+_WARM_MIXED = """
+import json, sys
+import scaled_pd
+from tvsmc import scenarios
+from tvsmc.experiment_config import parse_scenario
+from tvsmc.warm import warm_experiments
+mine = parse_scenario({"name": "m", "simulation": {"T": 0.01}, "metrics": {"T": 0.01},
+                       "controller": {"type": "scaled_pd"}, "cases": [{"label": "mine"}]}).cases[0].experiment
+step = scenarios.load("step").cases[0].experiment
+print(json.dumps(warm_experiments([("step", step), ("mine", mine)], workers=2)))
+"""
+
+
 def test_warm_then_a_new_process_compiles_nothing(tmp_path):
+    """A user's experiments (one of them a plug-in law, imported by name in the workers) compile on
+    two processes; then the built-in warm-up of the same parts, and a new process runs both."""
+    env = {"PYTHONPATH": os.pathsep.join([str(PLUGINS), *sys.path])}   # the workers import scaled_pd by name
+    mixed = json.loads(_py(_WARM_MIXED, tmp_path / "cache", env))
+    assert mixed["combinations"] == 2 and not mixed["already_warm"]
+    again = json.loads(_py(_WARM_MIXED, tmp_path / "cache", env))
+    assert again["already_warm"] and again["combinations"] == 0     # the two combinations' stamps
     out = json.loads(_py("import json; from tvsmc.warm import warm; print(json.dumps(warm(['step'], workers=1)))",
-                         tmp_path))
-    assert out["combinations"] == 1 and not out["already_warm"]
+                         tmp_path / "cache"))
+    assert out["combinations"] == 1 and not out["already_warm"]      # its own stamp: a load from the cache
     again = json.loads(_py("import json; from tvsmc.warm import warm; print(json.dumps(warm(['step'], workers=1)))",
-                           tmp_path))
+                           tmp_path / "cache"))
     assert again["already_warm"] and again["combinations"] == 0
     stats = _py(
         "import json\n"
+        "import scaled_pd\n"
         "from tvsmc import scenarios, simulate\n"
+        "from tvsmc.experiment_config import parse_scenario\n"
         "from tvsmc.sim.kernel import run_closed_loop\n"
         "res = simulate(scenarios.load('step').cases[1].experiment)\n"
+        "mine = parse_scenario({'name': 'm', 'simulation': {'T': 0.02}, 'metrics': {'T': 0.02},\n"
+        "                       'controller': {'type': 'scaled_pd'}, 'cases': [{'label': 'mine'}]}).cases[0].experiment\n"
+        "res2 = simulate(mine)\n"
         "s = run_closed_loop.stats\n"
-        "print(json.dumps([str(res.status), sum(s.cache_hits.values()), sum(s.cache_misses.values()), res.t.size]))",
-        tmp_path)
-    status, hits, misses, size = json.loads(stats)
-    assert status == "ok" and size > 12000     # the full run, not the warm-up's four periods
-    assert hits >= 1 and misses == 0
+        "print(json.dumps([str(res.status), str(res2.status), sum(s.cache_hits.values()), sum(s.cache_misses.values()),"
+        " res.t.size]))",
+        tmp_path / "cache", env)
+    status, status2, hits, misses, size = json.loads(stats)
+    assert status == status2 == "ok" and size > 12000     # the full run, not the warm-up's four periods
+    assert hits >= 2 and misses == 0
 
 
 def test_unknown_name_is_a_named_error(capsys):
@@ -125,3 +158,104 @@ def test_reproduce_warms_its_builtins_first_on_its_workers(monkeypatch, tmp_path
     assert main(["reproduce", "step", "--warm-workers", "0"]) == 2
     err = capsys.readouterr().err
     assert "--warm-workers = 0 is invalid" in err and calls == []
+
+
+# --------------------------------------------------------------------------- a user's own experiments
+_TWO_LAWS = {"name": "two", "simulation": {"T": 0.01}, "metrics": {"T": 0.01},
+             "cases": [{"label": "g1", "controller": {"type": "gsmc"}}, {"label": "s", "controller": {"type": "smc"}},
+                       {"label": "g2", "controller": {"type": "gsmc", "tf": 0.3}}]}
+
+
+def _cases(doc=_TWO_LAWS):
+    from tvsmc.experiment_config import parse_scenario
+    return parse_scenario(doc)
+
+
+def test_pending_counts_each_combination_once_until_its_stamp(monkeypatch, tmp_path):
+    import numba
+
+    import tvsmc.warm as wm
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    scn = _cases()
+    cases = [(c.label, c.experiment) for c in scn.cases]
+    todo = wm.pending(cases)
+    assert [label for label, _, _ in todo] == ["g1", "s"]        # g2 is g1's law type (tf is data)
+    assert all(ex.config.T == 4 * ex.config.Ts for _, ex, _ in todo)
+    assert wm.pending([("ideal", None)]) == []
+    todo[0][2].write_text("g1\n")
+    assert [label for label, _, _ in wm.pending(cases)] == ["s"]
+    assert len(wm.pending(cases, step=True)) == 2                # no Python step compiled yet
+    wm.combination_stamp(scn.cases[1].experiment, step=True).write_text("s\n")
+    assert wm.pending(cases) == []                               # a warm-up with the step covers one without
+    assert [label for label, _, _ in wm.pending(cases, step=True)] == ["g1"]
+
+
+def test_a_plugins_stamp_follows_its_file(monkeypatch, tmp_path):
+    """The stamp of a combination with a plug-in law changes with the plug-in's file; a plug-in
+    defined where there is no file is never cached, so nothing is compiled ahead for it."""
+    import numba
+
+    import tvsmc._jit as jit
+    import tvsmc.warm as wm
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    monkeypatch.syspath_prepend(str(PLUGINS))
+    import scaled_pd
+    ex = _cases({**_TWO_LAWS, "cases": [{"label": "p", "controller": {"type": "scaled_pd"}}]}).cases[0].experiment
+    copy = tmp_path / "scaled_pd.py"
+    copy.write_text((PLUGINS / "scaled_pd.py").read_text())
+    monkeypatch.setitem(jit._PLUGINS, scaled_pd.ScaledPDModel, copy)
+    first = wm.combination_stamp(ex)
+    assert first is not None and first == wm.combination_stamp(ex)
+    copy.write_text(copy.read_text().replace("GAIN = 1.0", "GAIN = 2.0"))
+    assert wm.combination_stamp(ex) != first
+    monkeypatch.setitem(jit._PLUGINS, scaled_pd.ScaledPDModel, None)
+    assert wm.combination_stamp(ex) is None and wm.pending([("p", ex)]) == []
+
+
+def _record_warm(monkeypatch, tmp_path):
+    import numba
+
+    import tvsmc.warm as wm
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    calls = []
+
+    def fake(experiments, workers=None, progress=None, step=False):
+        calls.append(([label for label, _ in experiments], workers))
+        return {"combinations": len(calls[-1][0]), "seconds": 0.0, "already_warm": False}
+
+    monkeypatch.setattr(wm, "warm_experiments", fake)
+    return calls
+
+
+def test_a_file_with_several_combinations_compiles_them_side_by_side_first(monkeypatch, tmp_path, capsys):
+    from tvsmc.cli.common import warm_cases
+    calls = _record_warm(monkeypatch, tmp_path)
+    scn = _cases()
+    warm_cases("simulate", [scn], SimpleNamespace(warm_workers=2, json=False))
+    assert calls == [(["g1", "s"], 2)]
+    assert "compiled 2 combinations on 2 processes" in capsys.readouterr().err
+    calls.clear()
+    warm_cases("simulate", [scn], SimpleNamespace(warm_workers=1, json=False))      # one worker: as the runs go
+    one = _cases({**_TWO_LAWS, "cases": _TWO_LAWS["cases"][::2]})                   # one combination: the run's own
+    warm_cases("compare", [one], SimpleNamespace(warm_workers=2, json=False))
+    assert calls == []
+
+
+def test_a_failed_warm_up_leaves_the_runs_to_compile(monkeypatch, tmp_path, capsys):
+    import tvsmc.warm as wm
+    from tvsmc.cli.common import warm_cases
+    _record_warm(monkeypatch, tmp_path)
+
+    def broken(*args, **kwargs):
+        raise OSError("no space left on device")
+
+    monkeypatch.setattr(wm, "warm_experiments", broken)
+    warm_cases("simulate", [_cases()], SimpleNamespace(warm_workers=2, json=True))
+    assert "the warm-up failed (OSError: no space left on device); compiling as the runs go" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["simulate", "compare"])
+def test_bad_warm_workers_is_a_named_error(capsys, command):
+    assert main([command, "compare", "--warm-workers", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert f"{command}: --warm-workers = 0 is invalid" in err and "\n" not in err

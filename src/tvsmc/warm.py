@@ -17,6 +17,13 @@ law's Python step (:meth:`tvsmc.control.base.Controller.step`, with arrays).
 A stamp file in the cache directory records a finished warm-up of the same names for the
 current sources (:func:`tvsmc._jit.package_stamp`), so :func:`warm` returns at once when
 nothing changed since (``force=True`` runs it anyway).
+
+:func:`warm_experiments` does the same for any experiments, a user's own file and plug-ins
+included (``tvsmc simulate FILE`` and ``tvsmc compare FILE`` call it when the file has several
+combinations the cache does not hold yet). It keeps one stamp per combination (its component
+types, the package's sources and the files of its plug-in components), which :func:`warm`
+writes too. A stamp only decides whether to compile ahead: numba's own cache index still
+decides what runs, so a stale or missing stamp costs time, never correctness.
 """
 
 from __future__ import annotations
@@ -29,7 +36,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["warm", "jobs", "stamp_path"]
+__all__ = ["warm", "warm_experiments", "pending", "jobs", "stamp_path", "combination_stamp"]
 
 
 def _scenario_doc(name: str) -> dict:
@@ -56,11 +63,16 @@ def _short(ex):
     return dataclasses.replace(ex, config=short)
 
 
-def _signature(ex) -> str:
+def _types(ex) -> tuple:
+    """The numba types of the experiment's compiled parts: what the loop is specialised on."""
     import numba
 
     parts = (ex.plant.compiled(), ex.controller.compiled(), *ex.hardware.compiled(ex.plant.n), ex.config.integrator.compiled())
-    return repr(tuple(numba.typeof(p) for p in parts))
+    return tuple(numba.typeof(p) for p in parts)
+
+
+def _signature(ex) -> str:
+    return repr(_types(ex))
 
 
 def jobs(names: list[str] | None = None) -> tuple[list[tuple[str, int, str]], list[str]]:
@@ -101,37 +113,171 @@ def _scenario(name: str):
     return parse_scenario(_scenario_doc(name), source=f"{name}.toml")
 
 
-def _run_job(name: str, index: int, step: bool = True) -> tuple[str, int, float]:
-    """Compile (or load) one combination: simulate, batch metrics and (``step``) the Python step."""
+def _compile(ex, step: bool) -> float:
+    """Compile (or load) one combination: simulate, batch metrics and (``step``) the Python step;
+    the seconds it took. ``ex`` is already short (:func:`_short`)."""
     import numpy as np
 
     from .sim import simulate, simulate_batch
 
     t0 = time.perf_counter()
-    ex = _short(_scenario(name).cases[index].experiment)
     res = simulate(ex)
     simulate_batch([ex], workers=1, T=ex.config.T)
-    if not step:
-        return name, index, time.perf_counter() - t0
-    ctl = ex.controller
-    z = np.zeros(ex.plant.n)
-    ref = (np.ascontiguousarray(res.q_d[0]), z, z)
-    state = ctl.init(0.0, np.ascontiguousarray(res.q_meas[0]), np.ascontiguousarray(res.qd_meas[0]), ref)
-    ctl.step(0.0, np.ascontiguousarray(res.q_meas[0]), np.ascontiguousarray(res.qd_meas[0]), ref, state)
-    return name, index, time.perf_counter() - t0
+    if step:
+        ctl = ex.controller
+        z = np.zeros(ex.plant.n)
+        ref = (np.ascontiguousarray(res.q_d[0]), z, z)
+        state = ctl.init(0.0, np.ascontiguousarray(res.q_meas[0]), np.ascontiguousarray(res.qd_meas[0]), ref)
+        ctl.step(0.0, np.ascontiguousarray(res.q_meas[0]), np.ascontiguousarray(res.qd_meas[0]), ref, state)
+    return time.perf_counter() - t0
+
+
+def _run_job(name: str, index: int, step: bool = True) -> tuple[str, int, float]:
+    """Compile (or load) the combination of a built-in's case (parsed again in a worker process)."""
+    return name, index, _compile(_short(_scenario(name).cases[index].experiment), step)
+
+
+def _run_experiment(ex, step: bool) -> float:
+    """Compile (or load) the combination of ``ex`` (sent pickled to a worker process; a plug-in
+    component's class is imported there by its module's name, as the user's process did)."""
+    return _compile(ex, step)
+
+
+def _cache_root() -> Path:
+    import numba
+
+    return Path(numba.config.CACHE_DIR or str(Path(__file__).resolve().parent / "__pycache__"))
 
 
 def stamp_path(names: list[str] | None = None) -> Path:
     """The file that marks a finished warm-up of ``names`` (None: all) for these sources."""
     import hashlib
 
-    import numba
-
     from ._jit import package_stamp
 
-    root = numba.config.CACHE_DIR or str(Path(__file__).resolve().parent / "__pycache__")
     which = hashlib.sha256("\0".join(sorted(names or ["*"])).encode()).hexdigest()[:8]
-    return Path(root) / f"tvsmc-warm-{package_stamp()[:16]}-{which}.done"
+    return _cache_root() / f"tvsmc-warm-{package_stamp()[:16]}-{which}.done"
+
+
+def combination_stamp(ex, step: bool = False) -> Path | None:
+    """The file that marks the combination of ``ex`` as compiled for these sources (``step``: with
+    the law's Python step), or None when a part of it is never cached (a plug-in defined where there
+    is no file, e.g. ``python -c``).
+
+    Keyed to the parts' numba types and classes, :func:`tvsmc._jit.package_stamp` and the files of
+    the plug-in components among the parts (:func:`tvsmc._jit.plugin_sources`): an edit to any of
+    them is a new stamp.
+    """
+    import hashlib
+
+    from ._jit import package_stamp, plugin_sources
+
+    types = _types(ex)
+    plugins = plugin_sources(types)
+    if any(not digest for _, digest in plugins):
+        return None
+    classes = [(repr(t), f"{c.__module__}.{c.__qualname__}" if (c := getattr(t, "instance_class", None)) else "")
+               for t in types]
+    key = hashlib.sha256(repr((package_stamp(), classes, plugins)).encode()).hexdigest()[:24]
+    return _cache_root() / f"tvsmc-combo-{key}{'-step' if step else ''}.done"
+
+
+def _combination_done(stamp: Path) -> bool:
+    """A combination's stamp, or the one of a warm-up that also compiled its Python step."""
+    return stamp.exists() or (not stamp.name.endswith("-step.done")
+                              and stamp.with_name(stamp.name[:-len(".done")] + "-step.done").exists())
+
+
+def pending(experiments, step: bool = False) -> list[tuple[str, object, Path]]:
+    """The distinct combinations of ``experiments`` that no stamp marks as compiled yet.
+
+    Parameters
+    ----------
+    experiments : iterable of (label, Experiment)
+        ``Experiment`` None (an ideal motion) is skipped.
+    step : bool
+        Count the law's Python step as part of a combination.
+
+    Returns
+    -------
+    list of (label, Experiment, stamp)
+        The first experiment of each combination, shortened to four control periods.
+    """
+    out, seen = [], set()
+    for label, ex in experiments:
+        if ex is None:
+            continue
+        stamp = combination_stamp(ex, step)
+        if stamp is None or stamp in seen or _combination_done(stamp):
+            continue
+        seen.add(stamp)
+        out.append((label, _short(ex), stamp))
+    out.sort(key=lambda j: -j[1].plant.n)   # the longest compiles start first
+    return out
+
+
+def _write_stamp(stamp: Path, text: str) -> None:
+    from ._io import atomic_write_text
+
+    stamp.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(stamp, text)
+
+
+def _pool(workers: int, n_jobs: int):
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")  # a clean interpreter: no inherited threads or numba state
+    return ProcessPoolExecutor(max_workers=min(workers, n_jobs), mp_context=ctx)
+
+
+def _check_workers(command: str, workers):
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise ValueError(f"{command}: workers = {workers!r} is invalid: must be an integer >= 1")
+    return workers
+
+
+def warm_experiments(experiments, workers: int | None = None, progress: Callable[[str], None] | None = None,
+                     step: bool = False) -> dict:
+    """Compile the combinations of ``experiments`` that the cache does not hold yet, in parallel.
+
+    For a user's own experiments (a scenario file, plug-in components): each distinct combination
+    of component types that :func:`pending` finds is compiled once, on up to ``workers``
+    processes (default ``os.cpu_count()``; 1: in this process), into the disk cache, and its
+    stamp is written. A plug-in component must be importable by its module's name (the worker
+    processes import it to unpickle the experiment).
+
+    Parameters
+    ----------
+    experiments : iterable of (label, Experiment)
+    workers, progress, step
+        As for :func:`warm`.
+
+    Returns
+    -------
+    dict
+        ``{"combinations": int, "seconds": float, "already_warm": bool}``.
+    """
+    say = progress or (lambda line: None)
+    workers = _check_workers("warm_experiments", workers)
+    todo = pending(experiments, step)
+    if not todo:
+        return {"combinations": 0, "seconds": 0.0, "already_warm": True}
+    t0 = time.perf_counter()
+    if workers == 1 or len(todo) == 1:
+        for label, ex, stamp in todo:
+            dt = _run_experiment(ex, step)
+            _write_stamp(stamp, f"{label}\n")
+            say(f"{label}: {dt:.1f} s")
+    else:
+        with _pool(workers, len(todo)) as pool:
+            futs = {pool.submit(_run_experiment, ex, step): (label, stamp) for label, ex, stamp in todo}
+            for fut in as_completed(futs):
+                label, stamp = futs[fut]
+                dt = fut.result()
+                _write_stamp(stamp, f"{label}\n")
+                say(f"{label}: {dt:.1f} s")
+    return {"combinations": len(todo), "seconds": time.perf_counter() - t0, "already_warm": False}
 
 
 def _covering(stamp: Path, step: bool) -> list[Path]:
@@ -167,9 +313,7 @@ def warm(names: list[str] | None = None, workers: int | None = None, force: bool
     for n in names or ():
         if n not in known:
             raise ValueError(f"warm: scenario {n!r} is invalid: must be one of " + ", ".join(sorted(known)))
-    workers = (os.cpu_count() or 1) if workers is None else workers
-    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
-        raise ValueError(f"warm: workers = {workers!r} is invalid: must be an integer >= 1")
+    workers = _check_workers("warm", workers)
     stamp = stamp_path(names if step else [*(names or ["*"]), "--no-step"])
     if not force and any(p.exists() for p in _covering(stamp, step)):
         return {"combinations": 0, "skipped": [], "seconds": 0.0, "already_warm": True}
@@ -177,23 +321,23 @@ def warm(names: list[str] | None = None, workers: int | None = None, force: bool
     todo, skipped = jobs(names)
     for line in skipped:
         say(f"skipped {line}")
+    def done(name, i, label, dt):
+        combo = combination_stamp(_scenario(name).cases[i].experiment, step)
+        if combo is not None:
+            _write_stamp(combo, f"{name} {i} {label}\n")
+        say(f"{name} [{label}]: {dt:.1f} s")
+
     if workers == 1 or len(todo) <= 1:
         for name, i, label in todo:
             _, _, dt = _run_job(name, i, step)
-            say(f"{name} [{label}]: {dt:.1f} s")
+            done(name, i, label, dt)
     else:
-        import multiprocessing
-
-        ctx = multiprocessing.get_context("spawn")  # a clean interpreter: no inherited threads or numba state
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
-            futs = {pool.submit(_run_job, name, i, step): (name, label) for name, i, label in todo}
+        with _pool(workers, len(todo)) as pool:
+            futs = {pool.submit(_run_job, name, i, step): (name, i, label) for name, i, label in todo}
             for fut in as_completed(futs):
-                name, label = futs[fut]
+                name, i, label = futs[fut]
                 _, _, dt = fut.result()
-                say(f"{name} [{label}]: {dt:.1f} s")
-    from ._io import atomic_write_text
-
-    stamp.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(stamp, "".join(f"{n} {i} {lab}\n" for n, i, lab in todo))
+                done(name, i, label, dt)
+    _write_stamp(stamp, "".join(f"{n} {i} {lab}\n" for n, i, lab in todo))
     return {"combinations": len(todo), "skipped": skipped, "seconds": time.perf_counter() - t0,
             "already_warm": False}

@@ -23,10 +23,12 @@ def run_file(path_or_text, source: str | None, args, name: str | None = None) ->
     the study's own ``name``)."""
     from ..chattering import claims_text, load_chattering, run_chattering, write_chattering
     from .common import use_file_backend
+    from .common import warm_cases
     from .simulate import out_dir
 
     out = out_dir(args)  # checked before the file is read
     scn, claims = load_chattering(path_or_text, source)
+    warm_cases(args.command, [scn], args)
     name = name or scn.name
     t0 = time.perf_counter()
     outcome = run_chattering(scn, claims)

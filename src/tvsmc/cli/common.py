@@ -13,7 +13,8 @@ import sys
 from pathlib import Path
 
 __all__ = ["NEGATIVE_NUMBER", "UsageError", "Parser", "use_file_backend", "say_written", "DEFAULT_OUT", "load_document",
-           "progress_bar", "need_sweep_extra", "check_out", "check_workers", "config_source", "unknown_options"]
+           "progress_bar", "need_sweep_extra", "check_out", "check_workers", "config_source", "unknown_options",
+           "add_warm_option", "warm_cases"]
 
 #: What argparse takes for a negative number (its own pattern misses -1e6, -inf and -nan, so
 #: ``--e0 -1e6`` failed with "expected one argument").
@@ -89,6 +90,47 @@ def check_workers(command: str, n, option: str = "--workers") -> None:
     """One rule for every command: a worker count is an integer >= 1 (or absent: all cores)."""
     if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
         raise ValueError(f"{command}: {option} = {n} is invalid: must be an integer >= 1 (or leave it out: all cores)")
+
+
+def add_warm_option(p: argparse.ArgumentParser) -> None:
+    """``--warm-workers N``: the option of every command that runs several cases (simulate, compare, reproduce)."""
+    p.add_argument("--warm-workers", type=int, default=None, metavar="N",
+                   help="processes that first compile, side by side, the loops of the cases' combinations of "
+                        "components that the cache does not hold yet (default: the number of CPUs; 1: compile "
+                        "as the runs go)")
+
+
+def warm_workers(command: str, args) -> int:
+    """``--warm-workers``, checked (absent: the number of CPUs)."""
+    n = getattr(args, "warm_workers", None)
+    check_workers(command, n, "--warm-workers")
+    return n or os.cpu_count() or 1
+
+
+def warm_cases(command: str, scns, args) -> None:
+    """Compile ahead, on ``--warm-workers`` processes, the combinations of the scenarios' cases
+    that the cache does not hold yet (:func:`tvsmc.warm.warm_experiments`), when there are two or
+    more: a first run of a file with several laws compiles them side by side instead of one after
+    the other. With one (the run compiles it as fast) or one worker, nothing happens. A failed
+    warm-up is reported on stderr and the runs compile as they go.
+    """
+    workers = warm_workers(command, args)
+    if workers == 1:
+        return
+    from .. import warm as wm
+
+    try:
+        todo = wm.pending((c.label, c.experiment) for s in scns for c in s.cases)
+        if len(todo) < 2:
+            return
+        say = (lambda line: None) if args.json else (lambda line: print(f"tvsmc: compiled {line}", file=sys.stderr))
+        out = wm.warm_experiments([(label, ex) for label, ex, _ in todo], workers=workers, progress=say)
+    except Exception as exc:  # the runs compile what is missing, and report their own errors
+        print(f"tvsmc: the warm-up failed ({type(exc).__name__}: {exc}); compiling as the runs go", file=sys.stderr)
+        return
+    if not args.json:
+        print(f"tvsmc: compiled {out['combinations']} combinations on {min(workers, out['combinations'])} processes "
+              f"in {out['seconds']:.1f} s (once for these sources)", file=sys.stderr)
 
 
 def config_source(command: str, config: str) -> tuple[str, str | None]:

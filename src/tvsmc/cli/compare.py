@@ -21,7 +21,8 @@ import argparse
 import json
 import time
 
-from .common import DEFAULT_OUT, comparison_source, config_source, progress_bar, use_file_backend
+from .common import (DEFAULT_OUT, add_warm_option, comparison_source, config_source, progress_bar, use_file_backend,
+                     warm_cases, warm_workers)
 
 
 def add_commands(sub) -> None:
@@ -36,6 +37,7 @@ def add_commands(sub) -> None:
                    help=f"output folder (default: {DEFAULT_OUT}; with --json: none, nothing is written)")
     c.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     c.add_argument("--no-figures", action="store_true", help="skip the figure")
+    add_warm_option(c)
     c.set_defaults(func=cmd_compare)
 
 
@@ -46,6 +48,7 @@ def run_compare(scn, cfg, args) -> int:
 
     out = out_dir(args)  # checked before any law is tuned
     t0 = time.perf_counter()
+    warm_cases(args.command, [scn], args)
     bar = progress_bar(args, "tvsmc compare", "law", len(scn.cases))
     try:
         comp = run_comparison(scn, cfg, progress=None if bar is None else bar.update)
@@ -95,7 +98,8 @@ def load_builtin_or_file(command: str, config: str):
 def cmd_compare(args: argparse.Namespace) -> int:
     from .simulate import out_dir
 
-    out_dir(args)
+    out_dir(args)  # --out and --warm-workers checked before the file is read
+    warm_workers("compare", args)
     table, src, source = comparison_source("compare", args.config)
     if table == "promise":
         from .promise import run_file

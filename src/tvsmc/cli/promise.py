@@ -21,11 +21,13 @@ def run_file(path_or_text, source: str | None, args) -> int:
     import time
 
     from ..promise import load_promise, record, run_promise, table_rows, write_promise
+    from .common import warm_cases
     from .simulate import out_dir
 
     t0 = time.perf_counter()
     out = out_dir(args)  # checked before the file is read
     scn, cfg, doc = load_promise(path_or_text, source)
+    warm_cases(args.command, [scn], args)
     p = run_promise(scn, cfg, doc)
     paths = {} if out is None else write_promise(p, out, figures=not getattr(args, "no_figures", False))
     if args.json:

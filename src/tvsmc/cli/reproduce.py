@@ -23,9 +23,6 @@ def add_commands(sub) -> None:
                                    "and summary.json. Exit status 1 if a claim fails.")
     r.add_argument("names", nargs="*", metavar="NAME", help="scenario names or 'all' (default: all)")
     add_output_options(r)
-    r.add_argument("--warm-workers", type=int, default=None, metavar="N",
-                   help="processes that first compile the loops of the named built-ins in parallel, when the "
-                        "cache does not hold them yet (default: the number of CPUs; 1: compile as the runs go)")
     r.set_defaults(func=cmd_reproduce)
 
 
@@ -38,13 +35,10 @@ def warm_first(names: list[str], args) -> None:
     stamp), with one worker, or for names the warm-up does not know.
     A failed warm-up is reported on stderr and the runs compile as they go.
     """
-    import os
-
     from .. import warm as wm
+    from .common import warm_workers
 
-    workers = (os.cpu_count() or 1) if args.warm_workers is None else args.warm_workers
-    if isinstance(workers, bool) or workers < 1:
-        raise ValueError(f"reproduce: --warm-workers = {workers!r} is invalid: must be an integer >= 1")
+    workers = warm_workers("reproduce", args)
     known = set(wm._builtins())
     names = [n for n in names if n in known]
     if workers == 1 or not names:
