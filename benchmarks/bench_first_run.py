@@ -17,7 +17,7 @@ compiled yet), on an otherwise idle machine:
 
 Run from the repository root (the ``urdf`` extra for (b) and (c))::
 
-    PYTHONPATH=src python benchmarks/bench_first_run.py [--skip-reproduce] [--skip-file]
+    PYTHONPATH=src python benchmarks/bench_first_run.py [--skip-reproduce] [--skip-file | --only-file]
 """
 
 from __future__ import annotations
@@ -91,22 +91,24 @@ def first_compare_file(warm_workers: int | None, out: Path) -> float:
     subprocess.run([sys.executable, "-m", "tvsmc.cli", "scenarios", "--write", "compare", str(cfg)], env=_env(str(out)),
                    check=True, capture_output=True)
     return _timed_command(["compare", str(cfg), "--out", str(out / "res")], warm_workers,
-                          out / "res" / "compare" / "metrics.json")
+                          out / "res" / "my_compare" / "metrics.json")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skip-reproduce", action="store_true", help="leave out (c), the longest")
+    ap.add_argument("--only-file", action="store_true", help="(d) alone")
     ap.add_argument("--skip-file", action="store_true", help="leave out (d)")
     args = ap.parse_args(argv)
     print(f"first runs from an empty numba cache: cpus {os.cpu_count()}, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     rows = []
-    wall, sim = first_simulate("step", 1)
-    rows.append(("two-link simulate", f"process {wall:.1f} s, simulate {sim:.1f} s", sim))
-    wall, sim = first_simulate("ur5", 0)
-    rows.append(("UR5 simulate", f"process {wall:.1f} s, simulate {sim:.1f} s", wall))
-    if not args.skip_reproduce:
+    if not args.only_file:
+        wall, sim = first_simulate("step", 1)
+        rows.append(("two-link simulate", f"process {wall:.1f} s, simulate {sim:.1f} s", sim))
+        wall, sim = first_simulate("ur5", 0)
+        rows.append(("UR5 simulate", f"process {wall:.1f} s, simulate {sim:.1f} s", wall))
+    if not (args.skip_reproduce or args.only_file):
         with tempfile.TemporaryDirectory() as tmp:
             serial = first_reproduce(1, Path(tmp) / "serial")
             warmed = first_reproduce(None, Path(tmp) / "warmed")
@@ -120,8 +122,8 @@ def main(argv=None) -> int:
         with tempfile.TemporaryDirectory() as tmp:
             serial = first_compare_file(1, Path(tmp) / "serial")
             warmed = first_compare_file(None, Path(tmp) / "warmed")
-            same = all((Path(tmp) / "serial" / "res" / "compare" / f).read_bytes()
-                       == (Path(tmp) / "warmed" / "res" / "compare" / f).read_bytes()
+            same = all((Path(tmp) / "serial" / "res" / "my_compare" / f).read_bytes()
+                       == (Path(tmp) / "warmed" / "res" / "my_compare" / f).read_bytes()
                        for f in ("metrics.csv", "metrics.json"))
         rows.append(("compare FILE",
                      f"--warm-workers 1: {serial:.1f} s; default ({os.cpu_count()} processes warm first): "
