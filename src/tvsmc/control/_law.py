@@ -7,7 +7,8 @@
 * :func:`uncertain_columns`: the j with P_j > 0, the columns of H that gamma weighs;
 * :func:`odd_exponent`: p, q odd positive integers with a ratio in a given interval;
 * :func:`switch` (compiled): sgn(s) or sat(s / phi), the switching term of every sliding law;
-* :func:`robust_model_torque` (compiled): M_hat a + C_hat q' + g_hat and the torque bound gamma.
+* :func:`robust_model_torque` (compiled): M_hat a + C_hat q' + g_hat and the torque bound gamma;
+  :func:`robust_law_data`: the law data of the laws built on it (their ``make_data``).
 """
 
 from __future__ import annotations
@@ -16,9 +17,9 @@ import numpy as np
 
 from .._jit import jit
 from .._validation import as_float_array, require
-from ..plants.base import Manipulator, check_mass_matrix, plant_regressor_terms
+from ..plants.base import Manipulator, check_mass_matrix, plant_make_data, plant_regressor_terms
 
-__all__ = ["require_model", "parameter_bounds", "uncertain_columns", "odd_exponent", "switch", "robust_model_torque", "SWITCHING", "D_DOC", "P_DOC"]
+__all__ = ["require_model", "parameter_bounds", "uncertain_columns", "odd_exponent", "switch", "robust_model_torque", "robust_law_data", "SWITCHING", "D_DOC", "P_DOC"]
 
 SWITCHING = {"sat": 0, "sign": 1}
 #: Meaning of the robust-term keys shared by the model-based laws (their ``param`` docs).
@@ -119,3 +120,10 @@ def robust_model_torque(plant, pdata, q, qd, a, P, cols, D, H, HB, u, gamma):
         for b in range(cols.size):
             g += abs(HB[i, b]) * P[cols[b]]
         gamma[i] = g
+
+
+def robust_law_data(model, n):
+    """``make_data`` of the laws built on :func:`robust_model_torque` (terminal, nonsingular terminal,
+    fast terminal, integral SMC): (the model plant's data, a (n), H (n, m), gamma (n), HB (n, cols))."""
+    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n),
+            np.empty((n, model.cols.size)))

@@ -36,10 +36,10 @@ from .._jit import jit
 from .._params import params_eq, params_hash
 from .._registry import param, register
 from .._validation import per_joint
-from ..plants.base import Manipulator, plant_make_data
+from ..plants.base import Manipulator
 from ._fracpow import apow, spow
-from ._law import (D_DOC, P_DOC, SWITCHING, parameter_bounds, require_model, robust_model_torque, switch,
-                   uncertain_columns)
+from ._law import (D_DOC, P_DOC, SWITCHING, parameter_bounds, require_model, robust_law_data, robust_model_torque,
+                   switch, uncertain_columns)
 from .base import Controller
 
 __all__ = ["FastTerminalSMC", "FTSMCModel", "ftsmc_update"]
@@ -82,16 +82,11 @@ def ftsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma, HB
         u[i] -= gamma[i] * switch(diag[0, i], phi[i], sign_mode)
 
 
-def _make_data(model, n):
-    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n),
-            np.empty((n, model.cols.size)))
-
-
 def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
     ftsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3], data[4])
 
 
-@register("controller", "fast_terminal", model=FTSMCModel, state_size=0, make_data=_make_data, update=_update)
+@register("controller", "fast_terminal", model=FTSMCModel, state_size=0, make_data=robust_law_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class FastTerminalSMC(Controller):
     """Nonsingular fast terminal SMC, s = e + k1 sig(e)^lam1 + k2 sig(e')^lam2 (Yang and Yang 2011).

@@ -38,8 +38,9 @@ from .._jit import OVERLOAD, is_model, jit
 from .._params import params_eq, params_hash
 from .._registry import param, register
 from .._validation import per_joint
-from ..plants.base import Manipulator, plant_make_data
-from ._law import SWITCHING, parameter_bounds, require_model, robust_model_torque, switch, uncertain_columns
+from ..plants.base import Manipulator
+from ._law import (SWITCHING, parameter_bounds, require_model, robust_law_data, robust_model_torque, switch,
+                   uncertain_columns)
 from .base import Controller
 
 __all__ = ["IntegralSMC", "ISMCModel", "ismc_update"]
@@ -96,11 +97,6 @@ def _state_size(model, n):
     return 1 + 2 * n
 
 
-def _make_data(model, n):
-    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n),
-            np.empty((n, model.cols.size)))
-
-
 def _init(model, data, t0, q, qd, q_d, qd_d, qdd_d, state):
     ismc_init(model, t0, q, qd, q_d, qd_d, state)
 
@@ -109,7 +105,7 @@ def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
     ismc_update(model, data[0], t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, data[1], data[2], data[3], data[4])
 
 
-@register("controller", "integral_smc", model=ISMCModel, state_size=_state_size, make_data=_make_data, init=_init, update=_update)
+@register("controller", "integral_smc", model=ISMCModel, state_size=_state_size, make_data=robust_law_data, init=_init, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class IntegralSMC(Controller):
     """Integral SMC around computed torque: no reaching phase (Utkin and Shi 1996).

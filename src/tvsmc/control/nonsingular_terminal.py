@@ -37,10 +37,10 @@ from .._jit import jit
 from .._params import params_eq, params_hash
 from .._registry import param, register
 from .._validation import per_joint
-from ..plants.base import Manipulator, plant_make_data
+from ..plants.base import Manipulator
 from ._fracpow import spow
-from ._law import (D_DOC, P_DOC, SWITCHING, odd_exponent, parameter_bounds, require_model, robust_model_torque,
-                   switch, uncertain_columns)
+from ._law import (D_DOC, P_DOC, SWITCHING, odd_exponent, parameter_bounds, require_model, robust_law_data,
+                   robust_model_torque, switch, uncertain_columns)
 from .base import Controller
 
 __all__ = ["NonsingularTerminalSMC", "NTSMCModel", "ntsmc_update", "ntsmc_sliding_time", "ntsmc_reaching_bound"]
@@ -79,11 +79,6 @@ def ntsmc_update(model, pdata, q, qd, q_d, qd_d, qdd_d, u, diag, a, H, gamma, HB
         u[i] -= gamma[i] * switch(diag[0, i], phi[i], sign_mode)
 
 
-def _make_data(model, n):
-    return (plant_make_data(model.plant), np.empty(n), np.empty((n, model.P.size)), np.empty(n),
-            np.empty((n, model.cols.size)))
-
-
 def _update(model, data, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag):
     ntsmc_update(model, data[0], q, qd, q_d, qd_d, qdd_d, u, diag, data[1], data[2], data[3], data[4])
 
@@ -111,7 +106,7 @@ def ntsmc_reaching_bound(s0: float, beta: float, p: int, q: int, eta: float, n_g
     return float(np.min(t1 + t2))
 
 
-@register("controller", "nonsingular_terminal", model=NTSMCModel, state_size=0, make_data=_make_data, update=_update)
+@register("controller", "nonsingular_terminal", model=NTSMCModel, state_size=0, make_data=robust_law_data, update=_update)
 @dataclass(frozen=True, slots=True, eq=False)
 class NonsingularTerminalSMC(Controller):
     """Nonsingular terminal SMC, s = e + (1/beta) sig(e')^(p/q) (Feng, Yu and Man 2002).
