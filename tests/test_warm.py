@@ -259,3 +259,16 @@ def test_bad_warm_workers_is_a_named_error(capsys, command):
     assert main([command, "compare", "--warm-workers", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert f"{command}: --warm-workers = 0 is invalid" in err and "\n" not in err
+
+
+def test_a_sweep_over_several_laws_compiles_its_cases_side_by_side_first(monkeypatch, tmp_path):
+    from tvsmc.sweep.plan import make_plan
+    from tvsmc.sweep.run import warm_up
+    calls = _record_warm(monkeypatch, tmp_path)
+    sweep = {"sweep": {"seed": 0, "params": [{"key": "plant.payload", "values": [0.1, 0.3]}]}}
+    warm_up(make_plan({**_TWO_LAWS, **sweep}, "two.toml"), workers=2)
+    assert calls == [(["g1", "s"], 2)]                      # each case's first run; g2 is g1's combination
+    calls.clear()
+    warm_up(make_plan({**_TWO_LAWS, **sweep}, "two.toml"), workers=1)
+    warm_up(make_plan({**_TWO_LAWS, "cases": _TWO_LAWS["cases"][:1], **sweep}, "one.toml"), workers=2)
+    assert calls == []

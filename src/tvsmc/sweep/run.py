@@ -16,7 +16,7 @@ from pathlib import Path
 from .._jit import package_stamp
 from .._version import __version__
 from .plan import Plan
-from .runner import metric_columns, run_chunk, run_one
+from .runner import metric_columns, run_case, run_chunk, run_one
 from .spec import canonical_json
 from .store import Store, arrow_schema
 
@@ -70,8 +70,36 @@ def resolve_out(plan: Plan, out, on_change: str = "refuse") -> Path:
     return out
 
 
-def warm_up(plan: Plan) -> None:
-    """Compile (or load from numba's cache) the closed loop in this process with a 3-period run."""
+def warm_up(plan: Plan, workers: int | None = None) -> None:
+    """Compile (or load from numba's cache) the closed loop in this process with a 3-period run.
+
+    First, when the sweep's cases (the first run of each) use two or more combinations of parts
+    that the cache does not hold yet, those are compiled side by side on ``workers`` processes
+    (default: one per CPU; :func:`tvsmc.warm.warm_experiments`) instead of one after the other
+    inside the runs. A failed warm-up is a warning; the runs then compile what they need.
+    """
+    import os
+    import warnings
+
+    from ..warm import pending, warm_experiments
+
+    firsts: dict = {}
+    for r in plan.runs:
+        firsts.setdefault(r.case, r)
+    cases = []
+    for r in firsts.values():
+        try:
+            cases.append((r.case, run_case(plan.doc, plan.source, r.case, r.applied, plan.n_joints).experiment))
+        except ValueError:  # an invalid combination: the run's own row says so
+            continue
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    try:
+        todo = pending(cases)
+        if len(todo) >= 2 and workers > 1:
+            warm_experiments([(label, ex) for label, ex, _ in todo], workers=workers)
+    except Exception as exc:  # the runs compile what is missing
+        warnings.warn(f"sweep: the warm-up failed ({type(exc).__name__}: {exc}); compiling as the runs go",
+                      stacklevel=2)
     run = plan.runs[0]
     Ts = 1e-4
     run_one(plan.doc, plan.source, run.case, {**run.applied, "simulation.T": 3 * Ts, "simulation.Ts": Ts,
@@ -104,7 +132,8 @@ def run_sweep(plan: Plan, out, engine, chunk: int = 64, progress=None, on_change
         What to do when ``out`` holds a different sweep (see :func:`resolve_out`).
     warm : bool
         Run a 3-period simulation in this process first when there is work (default True): the
-        compiled loop is then in numba's disk cache before any worker process needs it.
+        compiled loop is then in numba's disk cache before any worker process needs it (the
+        cases' combinations compiled side by side first, :func:`warm_up`).
     """
     import pyarrow as pa
 

@@ -46,15 +46,21 @@ def _limits(hardware, n: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(lim, dtype=float), (n,))
 
 
+def run_case(doc: dict, source: str, case: str, overrides: dict, n_joints: int):
+    """The parsed case (its ``experiment`` and ``settings``) of one run: the case ``case`` of ``doc``
+    with the run's swept values set; a :class:`ValueError` for an invalid combination."""
+    d = apply_overrides(doc, overrides, None, n_joints)
+    d["cases"] = [c for c in d["cases"] if isinstance(c, dict) and c.get("label") == case]
+    return parse_scenario(d, source).cases[0]
+
+
 def run_one(doc: dict, source: str, case: str, overrides: dict, n_joints: int, detail: bool = False):
     """Parse and simulate one run; return (status, {metric: array (n,)} or {}, elapsed [s]), and
     with ``detail`` also the message (``"ok"``, ``"state bound exceeded at step 812 ..."``, or the
     schema's error for an invalid combination, whose status is ``"invalid"``)."""
     t0 = time.perf_counter()
     try:
-        d = apply_overrides(doc, overrides, None, n_joints)
-        d["cases"] = [c for c in d["cases"] if isinstance(c, dict) and c.get("label") == case]
-        cs = parse_scenario(d, source).cases[0]
+        cs = run_case(doc, source, case, overrides, n_joints)
     except ValueError as exc:
         out = ("invalid", {}, time.perf_counter() - t0)
         return out + (str(exc),) if detail else out
