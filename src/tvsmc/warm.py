@@ -36,7 +36,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["warm", "warm_experiments", "pending", "jobs", "stamp_path", "combination_stamp"]
+__all__ = ["warm", "warm_experiments", "warm_ahead", "pending", "jobs", "stamp_path", "combination_stamp"]
 
 
 def _scenario_doc(name: str) -> dict:
@@ -278,6 +278,22 @@ def warm_experiments(experiments, workers: int | None = None, progress: Callable
                 _write_stamp(stamp, f"{label}\n")
                 say(f"{label}: {dt:.1f} s")
     return {"combinations": len(todo), "seconds": time.perf_counter() - t0, "already_warm": False}
+
+
+def warm_ahead(experiments, workers: int | None = None, progress: Callable[[str], None] | None = None) -> dict | None:
+    """Before a run of ``experiments``: :func:`warm_experiments` when it pays, else None.
+
+    It pays when two or more combinations are missing from the cache and there are two or more
+    ``workers``: the run itself would compile a single one as fast, and one worker compiles them
+    one after the other as the run does. Used by ``tvsmc simulate``, ``compare`` and sweeps.
+    """
+    workers = _check_workers("warm", workers)
+    if workers == 1:
+        return None
+    todo = pending(experiments)
+    if len(todo) < 2:
+        return None
+    return warm_experiments([(label, ex) for label, ex, _ in todo], workers=workers, progress=progress)
 
 
 def _covering(stamp: Path, step: bool) -> list[Path]:

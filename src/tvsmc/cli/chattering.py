@@ -22,8 +22,7 @@ def run_file(path_or_text, source: str | None, args, name: str | None = None) ->
     """Run a chattering study (a file or TOML text); its files go to ``--out``/<name>/ (default:
     the study's own ``name``)."""
     from ..chattering import claims_text, load_chattering, run_chattering, write_chattering
-    from .common import use_file_backend
-    from .common import warm_cases
+    from .common import use_file_backend, warm_cases
     from .simulate import out_dir
 
     out = out_dir(args)  # checked before the file is read

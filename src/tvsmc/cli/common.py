@@ -109,26 +109,20 @@ def warm_workers(command: str, args) -> int:
 
 def warm_cases(command: str, scns, args) -> None:
     """Compile ahead, on ``--warm-workers`` processes, the combinations of the scenarios' cases
-    that the cache does not hold yet (:func:`tvsmc.warm.warm_experiments`), when there are two or
-    more: a first run of a file with several laws compiles them side by side instead of one after
-    the other. With one (the run compiles it as fast) or one worker, nothing happens. A failed
-    warm-up is reported on stderr and the runs compile as they go.
+    that the cache does not hold yet, when there are two or more (:func:`tvsmc.warm.warm_ahead`): a
+    first run of a file with several laws compiles them side by side instead of one after the
+    other. A failed warm-up is reported on stderr and the runs compile as they go.
     """
-    workers = warm_workers(command, args)
-    if workers == 1:
-        return
     from .. import warm as wm
 
+    workers = warm_workers(command, args)
+    say = (lambda line: None) if args.json else (lambda line: print(f"tvsmc: compiled {line}", file=sys.stderr))
     try:
-        todo = wm.pending((c.label, c.experiment) for s in scns for c in s.cases)
-        if len(todo) < 2:
-            return
-        say = (lambda line: None) if args.json else (lambda line: print(f"tvsmc: compiled {line}", file=sys.stderr))
-        out = wm.warm_experiments([(label, ex) for label, ex, _ in todo], workers=workers, progress=say)
+        out = wm.warm_ahead(((c.label, c.experiment) for s in scns for c in s.cases), workers=workers, progress=say)
     except Exception as exc:  # the runs compile what is missing, and report their own errors
         print(f"tvsmc: the warm-up failed ({type(exc).__name__}: {exc}); compiling as the runs go", file=sys.stderr)
         return
-    if not args.json:
+    if out is not None and not args.json:
         print(f"tvsmc: compiled {out['combinations']} combinations on {min(workers, out['combinations'])} processes "
               f"in {out['seconds']:.1f} s (once for these sources)", file=sys.stderr)
 

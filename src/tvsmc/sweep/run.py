@@ -75,13 +75,12 @@ def warm_up(plan: Plan, workers: int | None = None) -> None:
 
     First, when the sweep's cases (the first run of each) use two or more combinations of parts
     that the cache does not hold yet, those are compiled side by side on ``workers`` processes
-    (default: one per CPU; :func:`tvsmc.warm.warm_experiments`) instead of one after the other
+    (default: one per CPU; :func:`tvsmc.warm.warm_ahead`) instead of one after the other
     inside the runs. A failed warm-up is a warning; the runs then compile what they need.
     """
-    import os
     import warnings
 
-    from ..warm import pending, warm_experiments
+    from ..warm import warm_ahead
 
     firsts: dict = {}
     for r in plan.runs:
@@ -92,11 +91,8 @@ def warm_up(plan: Plan, workers: int | None = None) -> None:
             cases.append((r.case, run_case(plan.doc, plan.source, r.case, r.applied, plan.n_joints).experiment))
         except ValueError:  # an invalid combination: the run's own row says so
             continue
-    workers = (os.cpu_count() or 1) if workers is None else workers
     try:
-        todo = pending(cases)
-        if len(todo) >= 2 and workers > 1:
-            warm_experiments([(label, ex) for label, ex, _ in todo], workers=workers)
+        warm_ahead(cases, workers=workers)
     except Exception as exc:  # the runs compile what is missing
         warnings.warn(f"sweep: the warm-up failed ({type(exc).__name__}: {exc}); compiling as the runs go",
                       stacklevel=2)
