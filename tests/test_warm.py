@@ -219,11 +219,11 @@ def _record_warm(monkeypatch, tmp_path):
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
     calls = []
 
-    def fake(experiments, workers=None, progress=None, step=False):
-        calls.append(([label for label, _ in experiments], workers))
+    def fake(todo, workers, progress, step):
+        calls.append(([label for label, _, _ in todo], workers))
         return {"combinations": len(calls[-1][0]), "seconds": 0.0, "already_warm": False}
 
-    monkeypatch.setattr(wm, "warm_experiments", fake)
+    monkeypatch.setattr(wm, "_compile_pending", fake)   # what is compiled is recorded, not compiled
     return calls
 
 
@@ -249,7 +249,7 @@ def test_a_failed_warm_up_leaves_the_runs_to_compile(monkeypatch, tmp_path, caps
     def broken(*args, **kwargs):
         raise OSError("no space left on device")
 
-    monkeypatch.setattr(wm, "warm_experiments", broken)
+    monkeypatch.setattr(wm, "_compile_pending", broken)
     warm_cases("simulate", [_cases()], SimpleNamespace(warm_workers=2, json=True))
     assert "the warm-up failed (OSError: no space left on device); compiling as the runs go" in capsys.readouterr().err
 

@@ -137,12 +137,6 @@ def _run_job(name: str, index: int, step: bool = True) -> tuple[str, int, float]
     return name, index, _compile(_short(_scenario(name).cases[index].experiment), step)
 
 
-def _run_experiment(ex, step: bool) -> float:
-    """Compile (or load) the combination of ``ex`` (sent pickled to a worker process; a plug-in
-    component's class is imported there by its module's name, as the user's process did)."""
-    return _compile(ex, step)
-
-
 def _cache_root() -> Path:
     import numba
 
@@ -258,20 +252,25 @@ def warm_experiments(experiments, workers: int | None = None, progress: Callable
     dict
         ``{"combinations": int, "seconds": float, "already_warm": bool}``.
     """
-    say = progress or (lambda line: None)
     workers = _check_workers("warm_experiments", workers)
-    todo = pending(experiments, step)
+    return _compile_pending(pending(experiments, step), workers, progress, step)
+
+
+def _compile_pending(todo, workers: int, progress, step: bool) -> dict:
+    """Compile :func:`pending`'s ``todo`` (in this process, or pickled to ``workers`` processes,
+    where a plug-in component's class is imported by its module's name) and write each stamp."""
+    say = progress or (lambda line: None)
     if not todo:
         return {"combinations": 0, "seconds": 0.0, "already_warm": True}
     t0 = time.perf_counter()
     if workers == 1 or len(todo) == 1:
         for label, ex, stamp in todo:
-            dt = _run_experiment(ex, step)
+            dt = _compile(ex, step)
             _write_stamp(stamp, f"{label}\n")
             say(f"{label}: {dt:.1f} s")
     else:
         with _pool(workers, len(todo)) as pool:
-            futs = {pool.submit(_run_experiment, ex, step): (label, stamp) for label, ex, stamp in todo}
+            futs = {pool.submit(_compile, ex, step): (label, stamp) for label, ex, stamp in todo}
             for fut in as_completed(futs):
                 label, stamp = futs[fut]
                 dt = fut.result()
@@ -293,7 +292,7 @@ def warm_ahead(experiments, workers: int | None = None, progress: Callable[[str]
     todo = pending(experiments)
     if len(todo) < 2:
         return None
-    return warm_experiments([(label, ex) for label, ex, _ in todo], workers=workers, progress=progress)
+    return _compile_pending(todo, workers, progress, False)
 
 
 def _covering(stamp: Path, step: bool) -> list[Path]:
