@@ -19,9 +19,10 @@ from hypothesis import strategies as st
 from scipy import integrate
 
 from tvsmc import (ExponentialForcing, Experiment, Hardware, SimulationConfig, SlidingModeController, StepReference,
-                   TimeVaryingForcing, TwoLinkArm, simulate, simulate_batch)
+                   TimeVaryingForcing, TrajectoryReference, TwoLinkArm, simulate, simulate_batch)
 from tvsmc.sim.integrators import rk4_integrate
 from tvsmc.sim import Status
+from tvsmc.sim.simulate import PAPER_TS, _SharedSamples
 
 Q0 = np.array([-math.pi / 2, 0.0])
 TARGET = Q0 + 1.0  # the paper's step: q_d1 = q1(0) + 1, q_d2 = 1
@@ -163,6 +164,60 @@ def test_batch_equals_looped_and_keeps_failures_apart():
     np.testing.assert_array_equal(traj.result.q, full.q[::10])
     for k, v in traj.metrics.items():
         np.testing.assert_array_equal(v, full.metrics(T=0.3)[k])
+
+
+def _wave(amp):
+    """A time-varying reference (its samples depend on the period), from plain callables."""
+    w = 7.0
+    return TrajectoryReference(lambda t: TARGET + amp * np.sin(w * t)[..., None],
+                               lambda t: amp * w * np.cos(w * t)[..., None] * np.ones(2),
+                               lambda t: -amp * w * w * np.sin(w * t)[..., None] * np.ones(2), n=2)
+
+
+class _UnhashableStep(StepReference):
+    __slots__ = ()
+    __hash__ = None
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_batch_members_read_their_own_reference_samples(workers):
+    """A batch reuses the samples of an equal reference (same reference, Ts and periods) and only then.
+
+    Each member's trajectory and desired trajectory must equal its own simulate(): a member whose
+    reference, period or period count differs from a kept one gets its own samples, and an
+    unhashable reference is sampled afresh.
+    """
+    a, b = _wave(0.3), _wave(-0.2)
+    ts2 = 1.003 * PAPER_TS
+    cfg1, cfg2 = SimulationConfig(T=0.03), SimulationConfig(T=0.03 * 1.003, Ts=ts2)
+    assert cfg1.n_periods == cfg2.n_periods   # a key without Ts would mix these two
+    ctl = SlidingModeController.paper(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4)
+    arm = TwoLinkArm(payload=0.2)
+
+    def ex(ref, cfg, label):
+        return Experiment(arm, ctl, ref, Hardware.paper(), cfg, label=label)
+
+    exs = [ex(a, cfg1, "a"), ex(b, cfg1, "b"), ex(a, cfg2, "a at Ts2"), ex(a, SimulationConfig(T=0.02), "a shorter"),
+           ex(_UnhashableStep(tuple(TARGET)), cfg1, "unhashable"), ex(StepReference(tuple(TARGET)), cfg1, "step"),
+           ex(a, cfg1, "a again")]
+    batch = simulate_batch(exs, workers=workers, keep="trajectories", record_every=1, T=0.02)
+    for e, m in zip(exs, batch):
+        assert m.ok, (m.label, m.message)
+        full = simulate(e)
+        np.testing.assert_array_equal(m.result.q_d, full.q_d, err_msg=m.label)
+        np.testing.assert_array_equal(m.result.q, full.q, err_msg=m.label)
+
+
+def test_batch_keeps_a_bounded_number_of_reference_samples():
+    """Memory stays flat: however many distinct references a batch runs, it keeps at most `size`."""
+    shared = _SharedSamples(size=2)
+    arm, ctl = TwoLinkArm(), SlidingModeController.paper(TwoLinkArm(), "time_varying", tf=0.8, tn=0.4)
+    cfg = SimulationConfig(T=0.01)
+    for k in range(5):
+        ex = Experiment(arm, ctl, StepReference(tuple(TARGET + 0.1 * k)), config=cfg)
+        q_d, _, _ = shared.get(ex, lambda: np.arange(cfg.n_periods) * cfg.Ts)
+        np.testing.assert_array_equal(q_d, np.broadcast_to(TARGET + 0.1 * k, (cfg.n_periods, 2)))
+        assert len(shared._kept) == min(k + 1, 2)
 
 
 def test_divergence_stops_with_status_not_nan():

@@ -166,17 +166,61 @@ class Experiment:
                              "command would reach the plant")
 
 
-def _prepare(ex: Experiment):
-    cfg = ex.config
-    N = cfg.n_periods
-    t = np.arange(N) * cfg.Ts
+def _sample_reference(ex: Experiment, t: np.ndarray):
     q_d, qd_d, qdd_d = (np.ascontiguousarray(a, dtype=float) for a in ex.reference.sample(t))
     for name, arr in (("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d)):
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"Experiment: the reference's {name} is not finite everywhere")
+    return q_d, qd_d, qdd_d
+
+
+class _SharedSamples:
+    """The reference samples of a batch's recent members, reused by members with an equal reference.
+
+    A grid over plant, law or hardware keys runs one reference many times; sampling it was 3 % of
+    each member (``benchmarks/bench_closed_loop.py`` (b)). References are immutable and equal
+    ones give equal samples (the :class:`~tvsmc.trajectories.Reference` contract), so a member
+    whose (reference, Ts, periods) equals a kept entry reads the kept arrays, which the loop
+    only reads. At most ``size`` entries are kept (the oldest goes first), so memory stays flat
+    however many distinct references a batch holds; an unhashable reference is sampled each time.
+    """
+
+    def __init__(self, size: int):
+        self.size = size
+        self._kept: dict = {}
+        self._lock = threading.Lock()
+
+    def get(self, ex: Experiment, times: Callable[[], np.ndarray]):
+        """The samples of ``ex.reference`` at ``times()``, the grid of ``ex.config``'s periods."""
+        try:
+            key = (ex.reference, ex.config.Ts, ex.config.n_periods)
+            hash(key)
+        except TypeError:
+            return _sample_reference(ex, times())
+        with self._lock:
+            hit = self._kept.get(key)
+        if hit is not None:
+            return hit
+        samples = _sample_reference(ex, times())
+        with self._lock:
+            self._kept[key] = samples
+            while len(self._kept) > self.size:
+                del self._kept[next(iter(self._kept))]
+        return samples
+
+
+def _prepare(ex: Experiment, shared: _SharedSamples | None = None):
+    cfg = ex.config
+    N = cfg.n_periods
+
+    def times() -> np.ndarray:
+        return np.arange(N) * cfg.Ts
+
+    q_d, qd_d, qdd_d = _sample_reference(ex, times()) if shared is None else shared.get(ex, times)
     if ex.external_torque is None:
         ext = np.zeros((0, ex.plant.n))
     else:
+        t = times()
         ext = np.ascontiguousarray(np.asarray(ex.external_torque(t), dtype=float))
         if ext.shape != (N, ex.plant.n):
             raise ValueError(f"Experiment: external_torque(t) must return shape ({N}, {ex.plant.n}) for the {N} control "
@@ -212,10 +256,10 @@ def _records(R: int, n: int, n_diag: int, reuse: bool) -> dict:
     return rec
 
 
-def _run(ex: Experiment, record_every: int, reuse: bool = False):
+def _run(ex: Experiment, record_every: int, reuse: bool = False, shared: _SharedSamples | None = None):
     cfg = ex.config
     n = ex.plant.n
-    q_d, qd_d, qdd_d, ext = _prepare(ex)
+    q_d, qd_d, qdd_d, ext = _prepare(ex, shared)
     N = q_d.shape[0]
     R = (N + record_every - 1) // record_every
     rec = _records(R, n, len(ex.controller.diag_names), reuse)
@@ -286,9 +330,9 @@ class BatchResult:
         return batch_frame([self])
 
 
-def _member(ex: Experiment, keep: str, record_every: int, T: float) -> BatchResult:
+def _member(ex: Experiment, keep: str, record_every: int, T: float, shared: _SharedSamples | None = None) -> BatchResult:
     try:
-        status, message, rec, q_d = _run(ex, 1, reuse=True)
+        status, message, rec, q_d = _run(ex, 1, reuse=True, shared=shared)
         mets = None
         if status == Status.OK:  # tvsmc.sim.result.result_metrics, compiled: the GIL is free meanwhile
             names = ex.controller.diag_names
@@ -335,8 +379,10 @@ def simulate_batch(experiments: Sequence[Experiment], workers: int | None = None
     workers = (os.cpu_count() or 1) if workers is None else workers
     require_int("simulate_batch", "workers", workers)
 
+    shared = _SharedSamples(size=2 * workers)
+
     def job(ex):
-        r = _member(ex, keep, record_every, T)
+        r = _member(ex, keep, record_every, T, shared)
         if progress is not None:
             progress(1)
         return r
