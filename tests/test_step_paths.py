@@ -87,6 +87,30 @@ def test_every_input_path_gives_the_arrays_bits(name, kind):
     assert not np.array_equal(seen[0][0], seen[-1][0])   # the inputs moved the command
 
 
+@pytest.mark.parametrize("name", ["gsmc", "smc"])
+def test_readonly_inputs_compile_nothing_new(name):
+    """Read-only arrays (a memory map, np.broadcast_to) step with the writable arrays' machine code.
+
+    numba types a read-only array apart: passed on as it is, init and step would each compile the
+    law again (seconds) for the same numbers. The user's arrays stay as they were.
+    """
+    from tvsmc.control._interface import _init_alloc, _step_into
+
+    t, q, qd, ref = _inputs(0)
+    ctl_a = _laws()[name]
+    st_a = ctl_a.step(t, q, qd, ref, ctl_a.init(t, q, qd, ref))[1]
+    counts = len(_init_alloc.overloads), len(_step_into.overloads)
+    ctl_b = _laws()[name]   # a new controller: it looks up its machine-code entry afresh
+    ro = [_as("readonly", x) for x in (q, qd, *ref)]
+    st_b = ctl_b.init(t, *ro[:2], tuple(ro[2:]))
+    st_b.setflags(write=False)
+    u_b, st_b, _ = ctl_b.step(t, *ro[:2], tuple(ro[2:]), st_b)
+    assert (len(_init_alloc.overloads), len(_step_into.overloads)) == counts
+    np.testing.assert_array_equal(st_b, st_a)
+    assert all(not x.flags.writeable for x in ro)
+    np.testing.assert_array_equal(ro[0], q)
+
+
 @pytest.mark.parametrize("name", ["gsmc", "super_twisting"])
 def test_list_path_errors_name_the_field(name):
     ctl = _laws()[name]

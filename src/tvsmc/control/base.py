@@ -111,10 +111,12 @@ class Controller(ABC):
         return dataclasses.replace(self, **{name: value})
 
     def _args(self, q, qd, reference):
-        """The five inputs as C-contiguous float64 arrays of shape (n,), converted once.
+        """The five inputs as writable C-contiguous float64 arrays of shape (n,), converted once.
 
         Arrays that already are so pass through untouched (the sizes are checked in the
-        compiled step); anything else is converted and checked here.
+        compiled step); anything else is converted and checked here. A read-only array is
+        copied: numba types it apart, so passing it on would compile the law once more
+        (seconds) for the same numbers.
         """
         try:
             q_d, qd_d, qdd_d = reference
@@ -123,7 +125,8 @@ class Controller(ABC):
                              f"({self.n},)") from None
         out = [q, qd, q_d, qd_d, qdd_d]
         for i, x in enumerate(out):
-            if type(x) is not np.ndarray or x.dtype is not _F64 or x.ndim != 1 or x.strides[0] != 8:
+            if (type(x) is not np.ndarray or x.dtype is not _F64 or x.ndim != 1 or x.strides[0] != 8
+                    or not x.flags.writeable):
                 out[i] = self._convert(_INPUTS[i], x)
         return out
 
@@ -135,7 +138,7 @@ class Controller(ABC):
                              "real numbers") from None
         if a.shape != (self.n,):
             raise ValueError(f"{type(self).__name__}: {field} must have shape ({self.n},), got shape {a.shape}")
-        return a
+        return a if a.flags.writeable else a.copy()
 
     def __getstate__(self):
         # the machine-code entry found by step() belongs to this process: never pickle it
@@ -305,6 +308,8 @@ class Controller(ABC):
         st = state
         if type(st) is not np.ndarray or _fingerprint(st) != _FP_VEC:
             st = np.ascontiguousarray(state, dtype=np.float64)
+            if not st.flags.writeable:   # (as _args: not a second compile of the law)
+                st = st.copy()
             if st.ndim != 1:
                 raise ValueError(f"{type(self).__name__}.step: state must be the float array of shape "
                                  f"({self.state_size},) that init() or step() returned, got shape {st.shape}")
