@@ -10,6 +10,7 @@ Reference routes and values:
   simulator's recorded torque commands (one equation, two callers).
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -206,6 +207,40 @@ def test_batch_members_read_their_own_reference_samples(workers):
         full = simulate(e)
         np.testing.assert_array_equal(m.result.q_d, full.q_d, err_msg=m.label)
         np.testing.assert_array_equal(m.result.q, full.q, err_msg=m.label)
+
+
+class _ReadOnlyStep(StepReference):
+    """A reference whose samples are read-only arrays (as a cached or memory-mapped table's)."""
+    __slots__ = ()
+
+    def evaluate(self, t):
+        out = StepReference.evaluate(self, t)
+        for a in out:
+            a.setflags(write=False)
+        return out
+
+
+def test_read_only_samples_run_the_compiled_loop_there_is():
+    """A reference or external torque given as read-only arrays runs the loop compiled for writable ones.
+
+    numba types a read-only array apart, so passing them on would compile the whole loop again
+    (seconds) for the same numbers; the run must also be the same, bit for bit.
+    """
+    from tvsmc.sim.kernel import run_closed_loop
+
+    def ext(t):
+        a = np.outer(np.sin(40.0 * t), [0.01, -0.02])
+        a.setflags(write=False)
+        return a
+
+    plain = dataclasses.replace(step_experiment(T=0.02), external_torque=lambda t: np.array(ext(t)))
+    ref = simulate(plain)
+    count = len(run_closed_loop.overloads)
+    ro = dataclasses.replace(plain, reference=_ReadOnlyStep(tuple(TARGET)), external_torque=ext)
+    got = simulate(ro)
+    assert len(run_closed_loop.overloads) == count
+    np.testing.assert_array_equal(got.q, ref.q)
+    np.testing.assert_array_equal(got.u, ref.u)
 
 
 def test_batch_keeps_a_bounded_number_of_reference_samples():

@@ -166,8 +166,15 @@ class Experiment:
                              "command would reach the plant")
 
 
+def _writable(a) -> np.ndarray:
+    """``a`` as a writable C-contiguous float64 array (numba types a read-only array apart: the loop
+    would compile again, for the same numbers)."""
+    a = np.ascontiguousarray(a, dtype=float)
+    return a if a.flags.writeable else a.copy()
+
+
 def _sample_reference(ex: Experiment, t: np.ndarray):
-    q_d, qd_d, qdd_d = (np.ascontiguousarray(a, dtype=float) for a in ex.reference.sample(t))
+    q_d, qd_d, qdd_d = (_writable(a) for a in ex.reference.sample(t))
     for name, arr in (("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d)):
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"Experiment: the reference's {name} is not finite everywhere")
@@ -221,7 +228,7 @@ def _prepare(ex: Experiment, shared: _SharedSamples | None = None):
         ext = np.zeros((0, ex.plant.n))
     else:
         t = times()
-        ext = np.ascontiguousarray(np.asarray(ex.external_torque(t), dtype=float))
+        ext = _writable(np.asarray(ex.external_torque(t), dtype=float))
         if ext.shape != (N, ex.plant.n):
             raise ValueError(f"Experiment: external_torque(t) must return shape ({N}, {ex.plant.n}) for the {N} control "
                              f"instants, got shape {ext.shape}")
