@@ -100,8 +100,36 @@ def written(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro")
     calls = []
     scns = [scenarios.load(n) for n in scenarios.names()]
-    outcomes = reproduce(scns, out, T=SHORT_T, progress=calls.append)
+    outcomes = reproduce(scns, out, T=SHORT_T, progress=calls.append, figure_workers=2)  # as the CLI draws them
     return out, outcomes, scns, calls
+
+
+def test_figures_drawn_side_by_side_are_the_ones_drawn_here(written, tmp_path):
+    """The figure processes write, to the byte, the PNGs that one process writes (same outcome, backend,
+    dpi), also under the caller's own matplotlib settings."""
+    import matplotlib.pyplot as plt
+
+    out = written[0]
+    names = ["fig1", "step"]
+    reproduce([scenarios.load(n) for n in names], tmp_path / "one", T=SHORT_T, figure_workers=1)
+    for n in names:
+        assert (tmp_path / "one" / n / f"{n}.png").read_bytes() == (out / n / f"{n}.png").read_bytes(), n
+    with plt.rc_context({"lines.linewidth": 2.5, "axes.grid": True}):
+        for w in (1, 2):
+            reproduce([scenarios.load(n) for n in names], tmp_path / f"styled{w}", T=SHORT_T, figure_workers=w)
+    for n in names:
+        styled = (tmp_path / "styled2" / n / f"{n}.png").read_bytes()
+        assert styled == (tmp_path / "styled1" / n / f"{n}.png").read_bytes(), n
+        assert styled != (out / n / f"{n}.png").read_bytes(), n   # the settings did change the figure
+
+
+def test_bad_figure_workers_is_a_named_error(tmp_path, capsys):
+    with pytest.raises(ValueError, match=r"^reproduce: figure_workers = 0 is invalid: must be an integer >= 1"):
+        reproduce([scenarios.load("fig1")], tmp_path, figure_workers=0)
+    for command in (["reproduce", "fig1"], ["simulate", "step"]):
+        assert main([*command, "--figure-workers", "0", "--out", str(tmp_path / "x")]) == 2
+        assert "--figure-workers = 0 is invalid" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
 
 
 def test_every_scenario_writes_figures_and_tables(written):

@@ -255,20 +255,84 @@ def write_scenario(outcome: ScenarioOutcome, out_dir: str | Path, figures: bool 
     atomic_write_text(paths["csv"], metrics_csv(outcome))
     atomic_write_text(paths["json"], json.dumps(scenario_record(outcome, full=True), indent=2) + "\n")
     if figures:
-        import matplotlib.pyplot as plt
-
-        from .plotting import save_figure
-
-        fig = _figure(outcome)
-        try:
-            for ext in ("png", "pdf"):
-                paths[ext] = sp[ext]
-                save_figure(fig, paths[ext])
-        finally:
-            plt.close(fig)
+        paths.update(_save_figures(outcome, out_dir))
         if progress is not None:
             progress(1)
     return paths
+
+
+def _save_figures(outcome: ScenarioOutcome, out_dir: str | Path) -> dict[str, Path]:
+    """Draw the scenario's figure and write it as ``<out>/<name>/<name>.png`` and ``.pdf`` (atomically)."""
+    import matplotlib.pyplot as plt
+
+    from .plotting import save_figure
+
+    sp = scenario_paths(out_dir, outcome.name)
+    fig = _figure(outcome)
+    try:
+        for ext in ("png", "pdf"):
+            save_figure(fig, sp[ext])
+    finally:
+        plt.close(fig)
+    return {"png": sp["png"], "pdf": sp["pdf"]}
+
+
+def _figure_worker(params: dict | None = None) -> None:
+    """A figure process draws with matplotlib's Agg backend (files only) and the caller's settings."""
+    import matplotlib
+
+    if params:
+        matplotlib.rcParams.update(params)
+    matplotlib.use("Agg")
+
+
+def _run_and_write(scenarios: Sequence[Scenario], out_dir: str | Path | None, figures: bool, T: float | None,
+                   workers: int | None, figure_workers: int, progress: Callable[[int], None] | None):
+    """Run each scenario and write its files (:func:`write_scenario`): (outcomes, files or None).
+
+    With two or more figures to draw and ``figure_workers``, the figures are drawn side by side on
+    that many processes. Drawing is most of a warm ``reproduce``:
+    ``tvsmc reproduce all`` spent 11 of its 13 s on the seven figures, one after the other
+    (``benchmarks/bench_reproduce.py``). The processes are new interpreters (spawned: no inherited
+    threads or numba state) with this process's matplotlib settings, started first so that their
+    imports overlap the runs; each gets its outcome pickled and writes the files
+    :func:`write_scenario` would. The tables are written
+    here. A figure that fails raises here, as it would in one process (no report is written then).
+    """
+    n_proc = min(figure_workers, len(scenarios)) if figures and out_dir is not None else 1
+    if n_proc < 2:
+        outcomes = [run_scenario(s, T=T, workers=workers, progress=progress) for s in scenarios]
+        files = None if out_dir is None else [write_scenario(o, out_dir, figures=figures, progress=progress)
+                                              for o in outcomes]
+        return outcomes, files
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    import matplotlib
+
+    ctx = multiprocessing.get_context("spawn")
+    # the caller's matplotlib settings (a style, rc_context) go with the processes: the same figures
+    params = {k: v for k, v in matplotlib.rcParams.items() if k != "backend"}
+    with ProcessPoolExecutor(max_workers=n_proc, mp_context=ctx, initializer=_figure_worker,
+                             initargs=(params,)) as pool:
+        for _ in range(n_proc):
+            pool.submit(_figure_worker)   # each submit starts a process (its imports) while the cases run
+        outcomes = [run_scenario(s, T=T, workers=workers, progress=progress) for s in scenarios]
+        # the largest figures (the longest trajectories) first, so that the processes end together
+        order = sorted(range(len(outcomes)), key=lambda i: -sum(
+            0 if c.result is None else c.result.t.size for c in outcomes[i].cases))
+        jobs = {pool.submit(_save_figures, outcomes[i], out_dir): i for i in order}
+        files = [write_scenario(o, out_dir, figures=False) for o in outcomes]
+        try:
+            for job in as_completed(jobs):
+                files[jobs[job]].update(job.result())
+                if progress is not None:
+                    progress(1)
+        except BaseException:
+            for job in jobs:
+                job.cancel()
+            raise
+    return outcomes, files
 
 
 def scenario_paths(out_dir: str | Path, name: str) -> dict[str, Path]:
@@ -309,12 +373,16 @@ def invalidate(out_dir: str | Path, names: Sequence[str]) -> list[Path]:
 
 def reproduce(scenarios: Sequence[Scenario], out_dir: str | Path | None, figures: bool = True,
               T: float | None = None, progress: Callable[[int], None] | None = None,
-              workers: int | None = None) -> list[ScenarioOutcome]:
+              workers: int | None = None, figure_workers: int = 1) -> list[ScenarioOutcome]:
     """Run the scenarios, then (if ``out_dir`` is given) write their files and the report.
 
     With ``out_dir``, :func:`invalidate` first deletes the report and the files of these
     scenarios from an earlier run. ``progress`` is called with 1 per case and per figure:
-    ``sum(len(s.cases) + figures)`` in all.
+    ``sum(len(s.cases) + figures)`` in all. ``workers`` (default: one per CPU) is the number of
+    threads of each scenario's batch. ``figure_workers`` > 1 draws the figures side by side on
+    that many new (spawned) processes, as ``tvsmc reproduce`` does (``--figure-workers``): a
+    script that asks for it must keep its own top-level code under ``if __name__ ==
+    "__main__":``, as any spawned process pool needs.
     """
     import time
 
@@ -323,6 +391,9 @@ def reproduce(scenarios: Sequence[Scenario], out_dir: str | Path | None, figures
                         "tvsmc.experiment_config.Scenario")
     for i, s in enumerate(scenarios):
         _check_scenario("reproduce", f"scenarios[{i}]", s)
+    if isinstance(figure_workers, bool) or not isinstance(figure_workers, int) or figure_workers < 1:
+        raise ValueError(f"reproduce: figure_workers = {figure_workers!r} is invalid: must be an integer >= 1 "
+                         "(1: draw the figures in this process)")
     names = [s.name for s in scenarios]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -330,8 +401,7 @@ def reproduce(scenarios: Sequence[Scenario], out_dir: str | Path | None, figures
     t0 = time.perf_counter()
     if out_dir is not None:
         invalidate(out_dir, names)
-    outcomes = [run_scenario(s, T=T, workers=workers, progress=progress) for s in scenarios]
+    outcomes, files = _run_and_write(scenarios, out_dir, figures, T, workers, figure_workers, progress)
     if out_dir is not None:
-        files = [write_scenario(o, out_dir, figures=figures, progress=progress) for o in outcomes]
         write_scenario_report(outcomes, out_dir, files, elapsed=time.perf_counter() - t0)
     return outcomes

@@ -14,7 +14,7 @@ from pathlib import Path
 
 __all__ = ["NEGATIVE_NUMBER", "UsageError", "Parser", "use_file_backend", "say_written", "DEFAULT_OUT", "load_document",
            "progress_bar", "need_sweep_extra", "check_out", "check_workers", "config_source", "unknown_options",
-           "add_warm_option", "warm_cases"]
+           "add_warm_option", "warm_cases", "add_figure_option", "figure_workers"]
 
 #: What argparse takes for a negative number (its own pattern misses -1e6, -inf and -nan, so
 #: ``--e0 -1e6`` failed with "expected one argument").
@@ -98,6 +98,20 @@ def add_warm_option(p: argparse.ArgumentParser) -> None:
                    help="processes that first compile, side by side, the loops of the cases' combinations of "
                         "components that the cache does not hold yet (default: the number of CPUs; 1: compile "
                         "as the runs go)")
+
+
+def add_figure_option(p: argparse.ArgumentParser) -> None:
+    """``--figure-workers N``: processes that draw the scenarios' figures side by side."""
+    p.add_argument("--figure-workers", type=int, default=None, metavar="N",
+                   help="processes that draw the scenarios' figures side by side (default: the number of CPUs; "
+                        "1: one after the other in this process)")
+
+
+def figure_workers(command: str, args) -> int:
+    """``--figure-workers``, checked (absent: the number of CPUs)."""
+    n = getattr(args, "figure_workers", None)
+    check_workers(command, n, "--figure-workers")
+    return n or os.cpu_count() or 1
 
 
 def warm_workers(command: str, args) -> int:

@@ -88,7 +88,10 @@ def cmd_reproduce(args) -> int:
     from .. import scenarios
     from .simulate import out_dir
 
-    out_dir(args)  # --out checked before anything runs
+    from .common import figure_workers
+
+    out_dir(args)  # --out and --figure-workers checked before anything runs
+    figure_workers("reproduce", args)
     special = set(scenarios.COMPARISONS) | set(scenarios.PROMISES) | set(scenarios.RUNNERS)
     comparisons = list(dict.fromkeys(n for n in args.names if n in scenarios.COMPARISONS))  # tvsmc reproduce compare
     promises = list(dict.fromkeys(n for n in args.names if n in scenarios.PROMISES))  # ... compare_promise

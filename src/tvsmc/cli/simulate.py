@@ -20,8 +20,8 @@ import json
 import sys
 import time
 
-from .common import (COMPARISON_TABLES, DEFAULT_OUT, add_warm_option, check_out, config_source, progress_bar,
-                     use_file_backend, warm_cases, warm_workers)
+from .common import (COMPARISON_TABLES, DEFAULT_OUT, add_figure_option, add_warm_option, check_out, config_source,
+                     figure_workers, progress_bar, use_file_backend, warm_cases, warm_workers)
 
 
 def add_commands(sub) -> None:
@@ -35,13 +35,15 @@ def add_commands(sub) -> None:
 
 
 def add_output_options(p: argparse.ArgumentParser) -> None:
-    """``--out``, ``--json``, ``--no-figures``, ``--warm-workers``: the options of ``simulate`` and ``reproduce``."""
+    """``--out``, ``--json``, ``--no-figures``, ``--warm-workers``, ``--figure-workers``: the options of
+    ``simulate`` and ``reproduce``."""
     p.add_argument("--out", metavar="DIR", default=None,
                    help=f"output folder (default: {DEFAULT_OUT}; with --json: none, nothing is written)")
     p.add_argument("--json", action="store_true", help="print one JSON object and nothing else (no progress bar; "
                    "writes files only with --out)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures (tables and report only)")
     add_warm_option(p)
+    add_figure_option(p)
 
 
 def out_dir(args) -> str | None:
@@ -68,7 +70,8 @@ def run_scenarios(scns, args) -> int:
     t0 = time.perf_counter()
     warm_cases(args.command, scns, args)
     try:
-        outcomes = reproduce(scns, out, figures=figures, progress=None if bar is None else bar.update)
+        outcomes = reproduce(scns, out, figures=figures, progress=None if bar is None else bar.update,
+                             figure_workers=figure_workers(args.command, args))
     finally:
         if bar is not None:
             bar.close()
@@ -133,6 +136,7 @@ def load_for_simulate(command: str, config: str):
 
 
 def cmd_simulate(args) -> int:
-    out_dir(args)  # --out and --warm-workers checked before the file is read
+    out_dir(args)  # --out, --warm-workers and --figure-workers checked before the file is read
     warm_workers("simulate", args)
+    figure_workers("simulate", args)
     return run_scenarios([load_for_simulate("simulate", args.config)], args)
