@@ -194,6 +194,42 @@ def test_tune_gain_reports_a_bad_bracket():
         run_comparison(scn, cfg)
 
 
+THREE = SMALL + """[[cases]]
+label = "REA-K"
+controller = { type = "gsmc", forcing = "exponential", K = [0.3, 0.06] }
+"""
+THREE = THREE.replace('REA = { gain = "c", lo = 6.0, hi = 15.0 }',
+                      'REA = { gain = "c", lo = 6.0, hi = 15.0 }\n"REA-K" = { gain = "c", lo = 6.0, hi = 15.0 }')
+
+
+def test_laws_tuned_side_by_side_equal_one_after_the_other():
+    """run_comparison tunes the laws on threads: the same gains, evaluations, settling times and
+    metrics, bit for bit, as one law after the other, and one progress call per law."""
+    from tvsmc.compare import run_comparison
+
+    scn, cfg = load_comparison(THREE)
+    outs = {}
+    for w in (1, 3):
+        calls = []
+        comp = run_comparison(scn, cfg, progress=calls.append, workers=w)
+        assert calls == [1, 1]
+        outs[w] = [(law.label, law.gain, law.evaluations, law.settling_time, law.joints) for law in comp.laws]
+    assert outs[1] == outs[3]
+    assert [o[0] for o in outs[3]] == ["TVSMC", "REA", "REA-K"] and outs[3][1][1] != outs[3][2][1]
+
+
+def test_side_by_side_tuning_names_the_first_failing_law():
+    from tvsmc.compare import run_comparison
+
+    bad = THREE.replace("lo = 6.0, hi = 15.0", "lo = 6.0, hi = 7.0")
+    scn, cfg = load_comparison(bad)
+    for w in (1, 2):
+        with pytest.raises(ValueError, match="^compare.tune.REA: c in \\[6, 7\\] does not bracket the target"):
+            run_comparison(scn, cfg, workers=w)
+    with pytest.raises(ValueError, match="run_comparison: workers = 0 is invalid"):
+        run_comparison(scn, cfg, workers=0)
+
+
 def test_with_gain_names():
     scn, _ = load_comparison(SMALL)
     ex = scn.case("REA").experiment

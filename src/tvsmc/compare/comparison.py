@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Callable
 
+from .._validation import require_int
 from ..claims import comparison_claims
 from ..experiment_config import CaseSpec, Scenario, parse_scenario, read_scenario_file
 from ..sim import SimulationResult
@@ -125,8 +128,16 @@ def _law_name(case: CaseSpec) -> str:
     return ctl["type"]
 
 
-def run_comparison(scenario: Scenario, cfg: dict, progress: Callable[[int], None] | None = None) -> Comparison:
-    """Tune every law of ``cfg["tune"]`` to the target settling time, run all, compute metrics and claims."""
+def run_comparison(scenario: Scenario, cfg: dict, progress: Callable[[int], None] | None = None,
+                   workers: int | None = None) -> Comparison:
+    """Tune every law of ``cfg["tune"]`` to the target settling time, run all, compute metrics and claims.
+
+    The laws are tuned side by side on ``workers`` threads (default: one per CPU; the compiled
+    loop releases the GIL): each law's tuning depends on the target alone, so the outcome is the
+    same, bit for bit, as one after the other (``workers=1``). An error names the first failing
+    law in the file's order.
+    """
+    require_int("run_comparison", "workers", workers, or_none=True)
     fraction = scenario.cases[0].settings["metrics"]["settling_fraction"]
     target_label = cfg["target"] if isinstance(cfg["target"], str) else None
     ts_by_label: dict[str, tuple] = {}
@@ -136,25 +147,40 @@ def run_comparison(scenario: Scenario, cfg: dict, progress: Callable[[int], None
         target = ts
     else:
         target = float(cfg["target"])
-    for case in scenario.cases:
-        if case.label in ts_by_label:
-            continue
+
+    def run_case(case: CaseSpec) -> tuple:
         ex = case.experiment
-        if case.label in cfg["tune"]:
-            gain, lo, hi = cfg["tune"][case.label]
-            try:
-                tr = tune_gain(ex, gain, target, lo, hi, cfg["tolerance"], cfg["xtol"], cfg["maxiter"], fraction)
-            except ValueError as exc:
-                raise ValueError(f"compare.tune.{case.label}: {str(exc).removeprefix('compare: ')}") from None
-            ex = with_gain(ex, gain, tr.gain)
+        if case.label not in cfg["tune"]:
             ts, res = settling(ex, fraction)
-            ts_by_label[case.label] = (gain, tr.gain, ts, abs(ts / target - 1.0) <= cfg["tolerance"], tr.evaluations, res,
-                                       tr.jump)
-        else:
-            ts, res = settling(ex, fraction)
-            ts_by_label[case.label] = (None, None, ts, None, 1, res, None)
+            return None, None, ts, None, 1, res, None
+        gain, lo, hi = cfg["tune"][case.label]
+        try:
+            tr = tune_gain(ex, gain, target, lo, hi, cfg["tolerance"], cfg["xtol"], cfg["maxiter"], fraction)
+        except ValueError as exc:
+            raise ValueError(f"compare.tune.{case.label}: {str(exc).removeprefix('compare: ')}") from None
+        ex = with_gain(ex, gain, tr.gain)
+        ts, res = settling(ex, fraction)
+        return gain, tr.gain, ts, abs(ts / target - 1.0) <= cfg["tolerance"], tr.evaluations, res, tr.jump
+
+    def job(case: CaseSpec) -> tuple:
+        out = run_case(case)
         if progress is not None:
             progress(1)
+        return out
+
+    todo = [case for case in scenario.cases if case.label not in ts_by_label]
+    workers = min((os.cpu_count() or 1) if workers is None else workers, max(len(todo), 1))
+    if workers == 1:
+        ts_by_label.update((case.label, job(case)) for case in todo)
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(job, case) for case in todo]
+            try:
+                ts_by_label.update((case.label, f.result()) for case, f in zip(todo, futures))
+            except BaseException:
+                for f in futures:
+                    f.cancel()
+                raise
     laws = []
     for case in scenario.cases:
         gain, g, ts, tuned, evals, res, jump = ts_by_label[case.label]
