@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["as_float_array", "require", "fmt", "per_joint", "require_int"]
+__all__ = ["as_float_array", "require", "fmt", "per_joint", "require_int", "writable_c"]
 
 
 def fmt(value) -> str:
@@ -53,6 +53,16 @@ def as_float_array(owner: str, name: str, value, *, shape: tuple | None = None) 
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{owner}: {name} = {fmt(arr)} is invalid: must be finite (no NaN or inf)")
     return arr
+
+
+def writable_c(value) -> np.ndarray:
+    """``value`` as a writable C-contiguous float64 array, copied only when it is not one already.
+
+    For what goes to compiled code: numba types a read-only array apart from a writable one, so a
+    read-only array passed on would compile the function again (seconds) for the same numbers.
+    """
+    a = np.ascontiguousarray(value, dtype=np.float64)
+    return a if a.flags.writeable else a.copy()
 
 
 def require(ok, owner: str, name: str, value, allowed: str) -> None:

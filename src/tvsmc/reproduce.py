@@ -46,6 +46,7 @@ import numpy as np
 
 from . import metrics as mt
 from ._io import atomic_write_text
+from ._validation import require_int
 from .experiment_config import Scenario
 from .claims import check_claims
 from .outcomes import JOINT_METRICS, UNITS, CaseOutcome, ClaimOutcome, ScenarioOutcome
@@ -291,13 +292,13 @@ def _run_and_write(scenarios: Sequence[Scenario], out_dir: str | Path | None, fi
     """Run each scenario and write its files (:func:`write_scenario`): (outcomes, files or None).
 
     With two or more figures to draw and ``figure_workers``, the figures are drawn side by side on
-    that many processes. Drawing is most of a warm ``reproduce``:
-    ``tvsmc reproduce all`` spent 11 of its 13 s on the seven figures, one after the other
-    (``benchmarks/bench_reproduce.py``). The processes are new interpreters (spawned: no inherited
-    threads or numba state) with this process's matplotlib settings, started first so that their
-    imports overlap the runs; each gets its outcome pickled and writes the files
-    :func:`write_scenario` would. The tables are written
-    here. A figure that fails raises here, as it would in one process (no report is written then).
+    that many processes. Drawing is most of a warm ``reproduce``: ``tvsmc reproduce all`` spent 11
+    of its 13 s on the seven figures, one after the other (``benchmarks/bench_reproduce.py``). The
+    processes are new interpreters (spawned: no inherited threads or numba state) with this
+    process's matplotlib settings, started before the runs so that their imports overlap them;
+    each gets its outcome pickled and writes the files :func:`write_scenario` would. The tables
+    are written here. A figure that fails raises here, as it would in one process (no report is
+    written then).
     """
     n_proc = min(figure_workers, len(scenarios)) if figures and out_dir is not None else 1
     if n_proc < 2:
@@ -316,7 +317,7 @@ def _run_and_write(scenarios: Sequence[Scenario], out_dir: str | Path | None, fi
     with ProcessPoolExecutor(max_workers=n_proc, mp_context=ctx, initializer=_figure_worker,
                              initargs=(params,)) as pool:
         for _ in range(n_proc):
-            pool.submit(_figure_worker)   # each submit starts a process (its imports) while the cases run
+            pool.submit(_figure_worker)   # a no-op: each submit starts a process, whose imports overlap the runs
         outcomes = [run_scenario(s, T=T, workers=workers, progress=progress) for s in scenarios]
         # the largest figures (the longest trajectories) first, so that the processes end together
         order = sorted(range(len(outcomes)), key=lambda i: -sum(
@@ -391,9 +392,7 @@ def reproduce(scenarios: Sequence[Scenario], out_dir: str | Path | None, figures
                         "tvsmc.experiment_config.Scenario")
     for i, s in enumerate(scenarios):
         _check_scenario("reproduce", f"scenarios[{i}]", s)
-    if isinstance(figure_workers, bool) or not isinstance(figure_workers, int) or figure_workers < 1:
-        raise ValueError(f"reproduce: figure_workers = {figure_workers!r} is invalid: must be an integer >= 1 "
-                         "(1: draw the figures in this process)")
+    require_int("reproduce", "figure_workers", figure_workers)
     names = [s.name for s in scenarios]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:

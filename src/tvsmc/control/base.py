@@ -30,7 +30,7 @@ import numba
 import numpy as np
 
 from .._registry import define_role
-from .._validation import fmt
+from .._validation import fmt, writable_c
 from ._interface import (_FP_SIX, _FP_VEC, _fingerprint, _init_alloc, _step_checked,  # noqa: F401
                          _step_flat, _step_into, ctrl_init, ctrl_make_data, ctrl_state_size, ctrl_update)
 
@@ -132,13 +132,13 @@ class Controller(ABC):
 
     def _convert(self, field, x):
         try:
-            a = np.ascontiguousarray(x, dtype=np.float64)
+            a = writable_c(x)
         except (TypeError, ValueError):
             raise ValueError(f"{type(self).__name__}: {field} = {x!r} is invalid: must be an array of {self.n} "
                              "real numbers") from None
         if a.shape != (self.n,):
             raise ValueError(f"{type(self).__name__}: {field} must have shape ({self.n},), got shape {a.shape}")
-        return a if a.flags.writeable else a.copy()
+        return a
 
     def __getstate__(self):
         # the machine-code entry found by step() belongs to this process: never pickle it
@@ -307,9 +307,7 @@ class Controller(ABC):
         q, qd, q_d, qd_d, qdd_d = self._args(q_meas, qd_meas, reference)
         st = state
         if type(st) is not np.ndarray or _fingerprint(st) != _FP_VEC:
-            st = np.ascontiguousarray(state, dtype=np.float64)
-            if not st.flags.writeable:   # (as _args: not a second compile of the law)
-                st = st.copy()
+            st = writable_c(state)
             if st.ndim != 1:
                 raise ValueError(f"{type(self).__name__}.step: state must be the float array of shape "
                                  f"({self.state_size},) that init() or step() returned, got shape {st.shape}")

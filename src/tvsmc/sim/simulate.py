@@ -13,7 +13,7 @@ import numpy as np
 
 from .._params import params_eq, params_hash
 from ..metrics import RUN_METRIC_ROWS, run_metrics
-from .._validation import as_float_array, require, require_int
+from .._validation import as_float_array, require, require_int, writable_c
 from ..control.base import Controller
 from ..hardware import Hardware
 from ..plants.base import Manipulator, check_mass_matrix
@@ -166,15 +166,8 @@ class Experiment:
                              "command would reach the plant")
 
 
-def _writable(a) -> np.ndarray:
-    """``a`` as a writable C-contiguous float64 array (numba types a read-only array apart: the loop
-    would compile again, for the same numbers)."""
-    a = np.ascontiguousarray(a, dtype=float)
-    return a if a.flags.writeable else a.copy()
-
-
 def _sample_reference(ex: Experiment, t: np.ndarray):
-    q_d, qd_d, qdd_d = (_writable(a) for a in ex.reference.sample(t))
+    q_d, qd_d, qdd_d = (writable_c(a) for a in ex.reference.sample(t))
     for name, arr in (("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d)):
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"Experiment: the reference's {name} is not finite everywhere")
@@ -199,13 +192,12 @@ class _SharedSamples:
 
     def get(self, ex: Experiment, times: Callable[[], np.ndarray]):
         """The samples of ``ex.reference`` at ``times()``, the grid of ``ex.config``'s periods."""
+        key = (ex.reference, ex.config.Ts, ex.config.n_periods)
         try:
-            key = (ex.reference, ex.config.Ts, ex.config.n_periods)
-            hash(key)
-        except TypeError:
+            with self._lock:
+                hit = self._kept.get(key)
+        except TypeError:   # an unhashable reference
             return _sample_reference(ex, times())
-        with self._lock:
-            hit = self._kept.get(key)
         if hit is not None:
             return hit
         samples = _sample_reference(ex, times())
@@ -228,7 +220,7 @@ def _prepare(ex: Experiment, shared: _SharedSamples | None = None):
         ext = np.zeros((0, ex.plant.n))
     else:
         t = times()
-        ext = _writable(np.asarray(ex.external_torque(t), dtype=float))
+        ext = writable_c(ex.external_torque(t))
         if ext.shape != (N, ex.plant.n):
             raise ValueError(f"Experiment: external_torque(t) must return shape ({N}, {ex.plant.n}) for the {N} control "
                              f"instants, got shape {ext.shape}")
