@@ -14,6 +14,12 @@ Both run in this process, interleaved, timed in process CPU seconds (``time.proc
 shared machine the time spent waiting for a core is left out). Targets: UR5 <= 35 ms and MuJoCo /
 tvsmc >= 3; two-link <= 5 ms and >= 15.
 
+Two floors, timed in the same rounds, bound what any closed loop of this design can reach: the
+plant alone (tvsmc's own RK4 of the arm, ``plant_accel`` four times per period, the torque held
+at g(q0): no law, sensor, record or Python), and the plant plus one ``plant_inverse_dynamics``
+per period, the least a model-based law computes (M v' + C v + g; GSMC's is that plus its
+regressor columns). MuJoCo over a floor is the largest ratio a loop of that much work could show.
+
 Run from the repository root (needs the ``bench`` and ``urdf`` extras)::
 
     PYTHONPATH=src python benchmarks/bench_mujoco.py [--repeats 7]
@@ -36,6 +42,8 @@ from mujoco import rollout
 
 from tvsmc import (Experiment, Hardware, SimulationConfig, SlidingModeController, StepReference, TwoLinkArm,
                    simulate)
+from tvsmc._jit import jit
+from tvsmc.plants.base import plant_accel, plant_inverse_dynamics, plant_make_data
 from tvsmc.plants.urdf import TWO_LINK_URDF, from_urdf
 
 TS = 0.08192e-3
@@ -112,6 +120,45 @@ def two_link_experiment() -> Experiment:
     return Experiment(TwoLinkArm(payload=0.2), ctl, StepReference([-math.pi / 2 + 1, 1.0]))
 
 
+@jit
+def _plant_floor(model, q0, qd0, tau, Ts, N, law):
+    """The plant's RK4 over N periods, torque held (as the loop's RK4 stage); ``law``: one inverse dynamics a period."""
+    n = q0.size
+    data = plant_make_data(model)
+    q, qd = q0.copy(), qd0.copy()
+    qs, v2, v3, v4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    k1, k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    vd, est = np.zeros(n), np.empty(n)
+    for _ in range(N):
+        if law:
+            plant_inverse_dynamics(model, data, q, qd, qd, vd, est)
+        plant_accel(model, data, q, qd, tau, k1)
+        for j in range(n):
+            qs[j] = q[j] + 0.5 * Ts * qd[j]
+            v2[j] = qd[j] + 0.5 * Ts * k1[j]
+        plant_accel(model, data, qs, v2, tau, k2)
+        for j in range(n):
+            qs[j] = q[j] + 0.5 * Ts * v2[j]
+            v3[j] = qd[j] + 0.5 * Ts * k2[j]
+        plant_accel(model, data, qs, v3, tau, k3)
+        for j in range(n):
+            qs[j] = q[j] + Ts * v3[j]
+            v4[j] = qd[j] + Ts * k3[j]
+        plant_accel(model, data, qs, v4, tau, k4)
+        for j in range(n):
+            q[j] += Ts / 6.0 * (qd[j] + 2.0 * v2[j] + 2.0 * v3[j] + v4[j])
+            qd[j] += Ts / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    return q, qd, est
+
+
+def floors(ex: Experiment) -> dict:
+    """The two floors as functions of no arguments (compiled on the first call)."""
+    model, cfg = ex.plant.compiled(), ex.config
+    tau = np.ascontiguousarray(ex.plant.gravload(cfg.q0), dtype=float)
+    return {"plant": lambda: _plant_floor(model, cfg.q0, cfg.qd0, tau, TS, N, False),
+            "plant+ID": lambda: _plant_floor(model, cfg.q0, cfg.qd0, tau, TS, N, True)}
+
+
 def cpu_times(fns: dict, repeats: int) -> dict:
     for fn in fns.values():
         fn(), fn()
@@ -137,15 +184,24 @@ def main(argv=None) -> int:
         res = simulate(ex)
         assert res.ok, res.status
         dq = agreement(m, urdf, ex.config.q0)
-        ts = cpu_times({"tvsmc": lambda ex=ex: simulate(ex), "mujoco": mujoco_rollout(m, ex.config.q0)}, args.repeats)
-        ours, theirs = statistics.median(ts["tvsmc"]) * 1e3, statistics.median(ts["mujoco"]) * 1e3
-        ratio = statistics.median(b / a for a, b in zip(ts["tvsmc"], ts["mujoco"]))
-        rows.append((name, ours, theirs, ratio, dq))
+        ts = cpu_times({"tvsmc": lambda ex=ex: simulate(ex), "mujoco": mujoco_rollout(m, ex.config.q0), **floors(ex)},
+                       args.repeats)
+        med = {k: statistics.median(v) * 1e3 for k, v in ts.items()}
+        ratio = {k: statistics.median(b / a for a, b in zip(ts[k], ts["mujoco"])) for k in ("tvsmc", "plant", "plant+ID")}
+        rows.append((name, med, ratio, dq))
     print(f"{'arm':<9} {'tvsmc loop ms':>13} {'MuJoCo physics ms':>17} {'MuJoCo/tvsmc':>12} {'max dq 0.1 s':>12}  targets")
-    for name, ours, theirs, ratio, dq in rows:
+    for name, med, ratio, dq in rows:
         t_ms, t_ratio = TARGETS[name]
-        print(f"{name:<9} {ours:13.2f} {theirs:17.2f} {ratio:12.2f} {dq:12.1e}  <= {t_ms:g} ms: "
-              f"{'PASS' if ours <= t_ms else 'MISS'}, >= {t_ratio:g}x: {'PASS' if ratio >= t_ratio else 'MISS'}")
+        ours, r = med["tvsmc"], ratio["tvsmc"]
+        print(f"{name:<9} {ours:13.2f} {med['mujoco']:17.2f} {r:12.2f} {dq:12.1e}  <= {t_ms:g} ms: "
+              f"{'PASS' if ours <= t_ms else 'MISS'}, >= {t_ratio:g}x: {'PASS' if r >= t_ratio else 'MISS'}")
+    print("floors, same rounds: the plant's RK4 alone (4 forward dynamics a period), and with one inverse dynamics "
+          "a period")
+    print(f"{'arm':<9} {'plant ms':>9} {'MuJoCo/plant':>12} {'plant+ID ms':>11} {'MuJoCo/(plant+ID)':>17} "
+          f"{'loop - plant ms':>15}")
+    for name, med, ratio, _ in rows:
+        print(f"{name:<9} {med['plant']:9.2f} {ratio['plant']:12.2f} {med['plant+ID']:11.2f} {ratio['plant+ID']:17.2f} "
+              f"{med['tvsmc'] - med['plant']:15.2f}")
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 

@@ -95,6 +95,11 @@ def test_paper_numbers_order_of_magnitude(full_outcomes):
         assert tv.joints[j]["sigma0"] == 0.0
 
 
+# the tests of the module fixture below run on one xdist worker: it reproduces every built-in with
+# its figures (25-80 s), and each worker that met one of them built it again
+WRITTEN = pytest.mark.xdist_group("reproduce_written")
+
+
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro")
@@ -104,6 +109,7 @@ def written(tmp_path_factory):
     return out, outcomes, scns, calls
 
 
+@WRITTEN
 def test_figures_drawn_side_by_side_are_the_ones_drawn_here(written, tmp_path):
     """The figure processes write, to the byte, the PNGs that one process writes (same outcome, backend,
     dpi), also under the caller's own matplotlib settings."""
@@ -132,6 +138,7 @@ def test_bad_figure_workers_is_a_named_error(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+@WRITTEN
 def test_every_scenario_writes_figures_and_tables(written):
     out, outcomes, scns, calls = written
     assert len(calls) == sum(len(s.cases) for s in scns) + len(scns)  # one per case and per figure
@@ -150,11 +157,13 @@ def test_every_scenario_writes_figures_and_tables(written):
         assert all("evidence" in c for c in rec["claims"])
 
 
+@WRITTEN
 def test_no_temporary_files_left(written):
     out = written[0]
     assert not [p for p in out.rglob("*") if p.name.startswith(".") or ".tmp-" in p.name]
 
 
+@WRITTEN
 def test_report_lists_each_claim_and_embeds_figures(written):
     out, outcomes, _, _ = written
     md = (out / "report.md").read_text()
