@@ -306,3 +306,52 @@ def test_result_plot_delegates_to_plot_results():
     assert axes.shape == (4, 2) and axes[1, 0].get_ylabel() == "u1 [N m]"
     assert len(axes[0, 0].lines) == 2  # the error and the zero line
     plt.close(fig)
+
+
+def _labelled_figure():
+    """A constrained-layout figure whose long labels move its axes (the layout matters)."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(6, 4), constrained_layout=True)
+    for k, ax in enumerate(axes.flat):
+        ax.plot(np.linspace(0, 1, 50), np.sin(np.linspace(0, 7 + k, 50)))
+        ax.set_ylabel("a long label that takes room [N m]" if k % 2 == 0 else "short")
+        ax.set_title(f"panel {k}")
+    return fig
+
+
+def test_save_figures_computes_the_layout_once_and_writes_what_save_figure_writes(tmp_path, monkeypatch):
+    """One layout for the PNG and the PDF (four before: each draw and each tight bounding box computed it), the same
+    PNG bytes as separate saves, and the figure's own layout engine back afterwards."""
+    import matplotlib.pyplot as plt
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    from tvsmc.plotting import save_figure, save_figures
+
+    fig = _labelled_figure()
+    for ext in ("png", "pdf"):
+        save_figure(fig, tmp_path / f"separate.{ext}")
+    plt.close(fig)
+    calls = []
+    original = ConstrainedLayoutEngine.execute
+    monkeypatch.setattr(ConstrainedLayoutEngine, "execute", lambda self, f: (calls.append(f), original(self, f))[1])
+    fig = _labelled_figure()
+    engine = fig.get_layout_engine()
+    save_figures(fig, [tmp_path / "once.png", tmp_path / "once.pdf"])
+    assert len(calls) == 1
+    assert fig.get_layout_engine() is engine
+    assert (tmp_path / "once.png").read_bytes() == (tmp_path / "separate.png").read_bytes()
+    assert (tmp_path / "once.pdf").read_bytes().startswith(b"%PDF")
+    plt.close(fig)
+
+
+def test_save_figures_names_a_bad_suffix_before_writing_any(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from tvsmc.plotting import save_figures
+
+    fig = _labelled_figure()
+    with pytest.raises(ValueError, match=r"figure file .*figure\.xyz' has suffix \.xyz: must be one of"):
+        save_figures(fig, [tmp_path / "figure.png", tmp_path / "figure.xyz"])
+    plt.close(fig)
+    assert not list(tmp_path.iterdir())

@@ -16,7 +16,7 @@ from matplotlib.backend_bases import FigureCanvasBase
 
 from ._io import atomic_write
 
-__all__ = ["plot_ideal", "plot_results", "plot_circle", "save_figure"]
+__all__ = ["plot_ideal", "plot_results", "plot_circle", "save_figure", "save_figures"]
 
 
 def figure_format(path: str | os.PathLike) -> str:
@@ -33,6 +33,35 @@ def save_figure(fig, path: str | os.PathLike, dpi: int = 130) -> None:
     """Save ``fig`` to ``path`` atomically, in the format its suffix names."""
     fmt = figure_format(path)
     atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight"))
+
+
+def save_figures(fig, paths: Sequence[str | os.PathLike], dpi: int = 130) -> None:
+    """Save ``fig`` to each of ``paths`` as :func:`save_figure` does, its layout computed once for all.
+
+    A constrained layout is computed again at every draw, and a save with a tight bounding box
+    draws twice: a PNG and a PDF of one figure computed it four times, 30 % of their saving time
+    (``benchmarks/bench_reproduce.py``). Here it is computed once, at the saving dpi, and kept
+    for the saves; the figure's own layout engine is back afterwards.
+    """
+    for path in paths:
+        figure_format(path)   # a bad suffix is named before anything is drawn
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+
+    engine = fig.get_layout_engine()
+    if engine is not None and not isinstance(engine, PlaceHolderLayoutEngine):
+        old_dpi = fig.dpi
+        fig.set_dpi(dpi)
+        try:
+            engine.execute(fig)
+        finally:
+            fig.set_dpi(old_dpi)
+        fig.set_layout_engine("none")
+    try:
+        for path in paths:
+            save_figure(fig, path, dpi)
+    finally:
+        if engine is not None:
+            fig.set_layout_engine(engine)
 
 
 def _mark_times(ax, times, label: bool) -> None:

@@ -315,13 +315,13 @@ def write_promise(p: PromiseOutcome, out_dir, figures: bool = True) -> dict[str,
     if figures:
         import matplotlib.pyplot as plt
 
-        from .plotting import save_figure
+        from .plotting import save_figures
 
         fig, _ = figure(p)
         try:
             for ext in ("png", "pdf"):
                 paths[ext] = d / f"{p.name}.{ext}"
-                save_figure(fig, paths[ext])
+            save_figures(fig, [paths["png"], paths["pdf"]])
         finally:
             plt.close(fig)
     atomic_write_text(paths["md"], markdown(p) + (f"\n![{p.name}]({p.name}.png)\n" if figures else ""))

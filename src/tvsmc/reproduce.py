@@ -266,13 +266,12 @@ def _save_figures(outcome: ScenarioOutcome, out_dir: str | Path) -> dict[str, Pa
     """Draw the scenario's figure and write it as ``<out>/<name>/<name>.png`` and ``.pdf`` (atomically)."""
     import matplotlib.pyplot as plt
 
-    from .plotting import save_figure
+    from .plotting import save_figures
 
     sp = scenario_paths(out_dir, outcome.name)
     fig = _figure(outcome)
     try:
-        for ext in ("png", "pdf"):
-            save_figure(fig, sp[ext])
+        save_figures(fig, [sp["png"], sp["pdf"]])
     finally:
         plt.close(fig)
     return {"png": sp["png"], "pdf": sp["pdf"]}

@@ -143,13 +143,13 @@ def write_comparison(c: Comparison, out_dir, figures: bool = True) -> dict[str, 
     if figures:
         import matplotlib.pyplot as plt
 
-        from ..plotting import save_figure
+        from ..plotting import save_figures
 
         fig, _ = figure(c)
         try:
             for ext in ("png", "pdf"):
                 paths[ext] = d / f"{c.name}.{ext}"
-                save_figure(fig, paths[ext])
+            save_figures(fig, [paths["png"], paths["pdf"]])
         finally:
             plt.close(fig)
     atomic_write_text(paths["md"], markdown(c) + (f"\n![{c.name}]({c.name}.png)\n" if figures else ""))
