@@ -11,6 +11,11 @@ The two alternate (``--repeats`` pairs, after one warm-up run of each that also 
 cache); the figures are ``--figure-workers 1``'s to the byte (PNG) and the metrics tables are
 identical. Prints the medians, the best runs and the paired ratio.
 
+Then, in this process, the saving of the same scenarios' figures (PNG and PDF, CPU time of the
+saves alone): ``tvsmc.plotting.save_figures``, which computes a constrained layout once for both
+files, against two ``save_figure`` calls (the layout computed at every draw), alternating; the
+PNGs must be the same bytes.
+
 Run from the repository root::
 
     PYTHONPATH=src python benchmarks/bench_reproduce.py [--repeats 5]
@@ -69,8 +74,50 @@ def main(argv=None) -> int:
     print(f"{'default (one process per CPU)':<34} median {new:6.2f} s   best {min(walls[None]):6.2f} s")
     print(f"paired ratio baseline / default: {ratio:.2f}x; PNG figures identical: {same_png}; metrics.csv identical: "
           f"{same_tables}")
+    same_saved = figure_saving(args.repeats)
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    return 0 if same_png and same_tables else 1
+    return 0 if same_png and same_tables and same_saved else 1
+
+
+def figure_saving(repeats: int) -> bool:
+    """CPU time of saving the scenarios' figures: save_figures against two save_figure calls."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tvsmc import scenarios
+    from tvsmc.plotting import save_figure, save_figures
+    from tvsmc.reproduce import _figure, run_scenario
+
+    outcomes = [run_scenario(scenarios.load(n)) for n in NAMES]
+    cpu = {"two save_figure calls": [], "save_figures": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(repeats):
+            for mode in (list(cpu) if k % 2 == 0 else list(cpu)[::-1]):
+                d = Path(tmp) / mode.replace(" ", "_")
+                d.mkdir(exist_ok=True)
+                total = 0.0
+                for o in outcomes:
+                    fig = _figure(o)
+                    paths = [d / f"{o.name}.png", d / f"{o.name}.pdf"]
+                    c0 = time.process_time()
+                    if mode == "save_figures":
+                        save_figures(fig, paths)
+                    else:
+                        for path in paths:
+                            save_figure(fig, path)
+                    total += time.process_time() - c0
+                    plt.close(fig)
+                cpu[mode].append(total)
+        a, b = (Path(tmp) / m.replace(" ", "_") for m in cpu)
+        same = all(filecmp.cmp(a / f"{n}.png", b / f"{n}.png", shallow=False) for n in NAMES)
+    base, new = (cpu[m] for m in cpu)
+    print(f"saving the {len(NAMES)} figures (PNG + PDF), CPU s: two save_figure calls median "
+          f"{statistics.median(base):.2f} (best {min(base):.2f}), save_figures median {statistics.median(new):.2f} "
+          f"(best {min(new):.2f}); paired ratio {statistics.median(x / y for x, y in zip(base, new)):.2f}x; "
+          f"PNG identical: {same}")
+    return same
 
 
 if __name__ == "__main__":
