@@ -58,3 +58,29 @@ def test_importing_compiles_nothing(module):
         "            compiled.append(f'{name}.{attr} (ufunc)')\n"
         "print(compiled)")
     assert _run(code) == "[]"
+
+
+def test_every_module_defines_the_names_of_its_all():
+    """``from tvsmc.x import *`` works for every module: each name of a module's ``__all__`` is defined (directly or
+    by the module's lazy ``__getattr__``). A module needing an optional extra that is not installed is left out."""
+    import importlib
+    import pkgutil
+
+    import tvsmc
+
+    missing, checked = {}, 0
+    for info in pkgutil.walk_packages(tvsmc.__path__, "tvsmc."):
+        if info.name.endswith(".__main__"):   # runs the command line
+            continue
+        try:
+            mod = importlib.import_module(info.name)
+        except ModuleNotFoundError as exc:
+            if exc.name and not exc.name.startswith("tvsmc"):
+                continue
+            raise
+        names = getattr(mod, "__all__", ())
+        checked += bool(names)
+        gone = [n for n in names if not hasattr(mod, n)]
+        if gone:
+            missing[info.name] = gone
+    assert checked > 40 and not missing, missing

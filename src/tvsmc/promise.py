@@ -35,7 +35,7 @@ import numpy as np
 from ._io import atomic_write_text
 from .experiment_config import Scenario, parse_scenario, read_scenario_file
 
-__all__ = ["load_promise", "run_promise", "promised_time", "write_promise", "PromiseOutcome", "reproduce_builtin"]
+__all__ = ["load_promise", "run_promise", "promised_time", "write_promise", "PromiseOutcome"]
 
 _KEYS = ("time", "samples", "payload", "seed", "workers")
 
