@@ -321,8 +321,8 @@ def _labelled_figure():
 
 
 def test_save_figures_computes_the_layout_once_and_writes_what_save_figure_writes(tmp_path, monkeypatch):
-    """One layout for the PNG and the PDF (four before: each draw and each tight bounding box computed it), the same
-    PNG bytes as separate saves, and the figure's own layout engine back afterwards."""
+    """One layout for the PNG and the PDF (each save computed its own before), the same PNG bytes as separate saves,
+    and the figure's own layout engine back afterwards."""
     import matplotlib.pyplot as plt
     from matplotlib.layout_engine import ConstrainedLayoutEngine
 

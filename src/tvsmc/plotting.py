@@ -38,10 +38,10 @@ def save_figure(fig, path: str | os.PathLike, dpi: int = 130) -> None:
 def save_figures(fig, paths: Sequence[str | os.PathLike], dpi: int = 130) -> None:
     """Save ``fig`` to each of ``paths`` as :func:`save_figure` does, its layout computed once for all.
 
-    A constrained layout is computed again at every draw, and a save with a tight bounding box
-    draws twice: a PNG and a PDF of one figure computed it four times, 30 % of their saving time
-    (``benchmarks/bench_reproduce.py``). Here it is computed once, at the saving dpi, and kept
-    for the saves; the figure's own layout engine is back afterwards.
+    Each save computes a constrained layout again: a PNG and a PDF of one figure computed it
+    twice. Here it is computed once, at the saving dpi, and kept for the saves (the same PNG
+    bytes; saving the paper's figures 1.2x faster, ``benchmarks/bench_reproduce.py``); the
+    figure's own layout engine is back afterwards.
     """
     for path in paths:
         figure_format(path)   # a bad suffix is named before anything is drawn
