@@ -54,3 +54,21 @@ def test_fast_tanh_is_exactly_one_where_tanh_rounds_to_one(x):
 def test_fast_tanh_keeps_nan_and_signed_zeros():
     assert math.isnan(fast_tanh(math.nan))
     assert math.copysign(1.0, fast_tanh(-0.0)) == -1.0 and fast_tanh(0.0) == 0.0
+
+
+joint = st.tuples(st.sampled_from([0.0, 1e-9, 0.05, 0.3, 2.0]), st.sampled_from([0.0, 1e-6, 0.1, 1.5]),
+                  st.floats(-50.0, 50.0), st.floats(-100.0, 100.0))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(joint, min_size=1, max_size=6), st.sampled_from([1e-3, 0.01, 0.5]))
+def test_friction_torque_is_the_formula_with_or_without_coulomb(joints, vs):
+    """tau += -(Fc tanh(qd / v_s) + Fv qd) per joint (module notes): the same bits as that expression in Python with
+    the compiled tanh, also for joints whose Coulomb level is zero (their tanh is skipped: it adds a zero)."""
+    from tvsmc.hardware.friction import _add_friction
+
+    fc, fv, qd, tau0 = (np.array(c, dtype=float) for c in zip(*joints))
+    tau = tau0.copy()
+    _add_friction(fc, fv, vs, qd, tau)
+    want = [t + -(c * fast_tanh(v / vs) + b * v) for c, b, v, t in zip(fc, fv, qd, tau0)]
+    assert [float(x) for x in tau] == want, (tau, want)

@@ -54,7 +54,10 @@ def fast_tanh(x):
 @jit
 def _add_friction(fc, fv, vs, qd, tau):
     for i in range(qd.size):
-        tau[i] += -(fc[i] * fast_tanh(qd[i] / vs) + fv[i] * qd[i])
+        # a joint without Coulomb friction skips its tanh (an exp): Hardware.ideal's zero friction
+        # paid 4 n of them per RK4 period; adding the zero changed no torque
+        coulomb = fc[i] * fast_tanh(qd[i] / vs) if fc[i] != 0.0 else 0.0
+        tau[i] += -(coulomb + fv[i] * qd[i])
 
 
 def _add(model, q, qd, tau):
