@@ -136,7 +136,11 @@ def gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v,
                  est, HB)
 
 
-@jit
+# IR-inlined into its caller (the loop, the stepper): as a call it passed its ~200 words of
+# arguments (seven per array) through the stack every period; inlined, the paper's two-link loop
+# runs 1.08-1.16x faster (benchmarks/bench_mujoco.py) for about 7 % more compile time
+# (tests/test_sim.py from an empty cache, 45 -> 48 s). Its callees stay calls.
+@jit(inline="always")
 def _gsmc_update(sign_mode, implicit, kind, c_, K, D, phi_, tf, tn, P, cols, plant, t, q, qd, q_d, qd_d, qdd_d, state,
                  new_state, u, diag, v, vd, H, pdata, Mw, est, HB):
     """(2), (3) per joint, then the regressor and the torque (6); the arguments as in gsmc_update."""
