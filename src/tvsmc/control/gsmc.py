@@ -139,7 +139,7 @@ def gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v,
 # IR-inlined into its caller (the loop, the stepper): as a call it passed its ~200 words of
 # arguments (seven per array) through the stack every period; inlined, the paper's two-link loop
 # runs 1.08-1.16x faster (benchmarks/bench_mujoco.py) for about 7 % more compile time
-# (tests/test_sim.py from an empty cache, 45 -> 48 s). Its callees stay calls.
+# (tests/test_sim.py from an empty cache, 45 -> 48 s). Its callees other than _gsmc_torque stay calls.
 @jit(inline="always")
 def _gsmc_update(sign_mode, implicit, kind, c_, K, D, phi_, tf, tn, P, cols, plant, t, q, qd, q_d, qd_d, qdd_d, state,
                  new_state, u, diag, v, vd, H, pdata, Mw, est, HB):
@@ -174,7 +174,9 @@ def _gsmc_update(sign_mode, implicit, kind, c_, K, D, phi_, tf, tn, P, cols, pla
     _gsmc_torque(sign_mode, implicit, dt, Mw, K, D, phi_, P, cols, est, HB, diag, u)
 
 
-@jit
+# inlined as well (79 words of arguments; measured 1.02-1.04x on the two-link loop, sim over
+# plant floor 3.92-4.01 -> 3.76-3.94, for no compile time visible above noise)
+@jit(inline="always")
 def _gsmc_torque(sign_mode, implicit, h, Mw, K, D, phi_, P, cols, est, HB, diag, u):
     """u = H p_hat - K sigma - Gamma sat(sigma / phi), gamma_i = D_i + sum_j |H_ij| P_j   (6).
 
