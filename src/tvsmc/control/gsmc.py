@@ -128,8 +128,9 @@ def gsmc_update(model, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v,
         M_hat(q) for the implicit switch; est = H p_hat and HB the columns ``model.cols`` of H,
         from :func:`~tvsmc.plants.base.plant_regressor_terms`, H its scratch).
     """
-    # the model's arrays are read here once and passed on as arguments: in compiled code each
-    # read of an array field of a tuple costs a reference-count update, arguments cost none
+    # the model's arrays are read here once and passed on: where reference counting is on, each
+    # read of an array field of a tuple costs a reference-count update (_gsmc_update is inlined,
+    # so passing them costs nothing either)
     jp = model.joint
     _gsmc_update(model.sign_mode, model.implicit, jp[0], jp[1], jp[2], jp[3], jp[4], jp[5], jp[6], model.P,
                  model.cols, model.plant, t, q, qd, q_d, qd_d, qdd_d, state, new_state, u, diag, v, vd, H, pdata, Mw,
