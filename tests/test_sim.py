@@ -416,3 +416,16 @@ def test_non_finite_torque_stops_with_status():
     res = simulate(ex)
     assert res.status == Status.NONFINITE_TORQUE and res.message == "non-finite torque at step 0 (t = 0 s)"
     assert res.t.size == 0
+
+
+def test_reference_is_sampled_at_k_times_ts_exactly():
+    # the reference's samples are its values at t_k = k Ts (Python floats here), the times the loop records
+    ref = TrajectoryReference(lambda t: np.stack([np.sin(3.0 * t), t * t], -1),
+                              lambda t: np.stack([3.0 * np.cos(3.0 * t), 2.0 * t], -1),
+                              lambda t: np.stack([-9.0 * np.sin(3.0 * t), 2.0 + 0.0 * t], -1), n=2)
+    ex = dataclasses.replace(step_experiment(T=0.05), reference=ref)
+    res = simulate(ex)
+    t_k = np.array([k * ex.config.Ts for k in range(ex.config.n_periods)])
+    assert res.ok and res.t.shape == t_k.shape
+    np.testing.assert_array_equal(res.t, t_k)
+    np.testing.assert_array_equal(res.q_d, np.stack([np.sin(3.0 * t_k), t_k * t_k], -1))

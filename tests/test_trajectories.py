@@ -300,8 +300,14 @@ def test_step_reference_values_and_validation():
     ref = StepReference(np.array([-np.pi / 2 + 1.0, 1.0]))
     assert ref.q_d == (-np.pi / 2 + 1.0, 1.0) and ref.n == 2
     q, qd, qdd = ref.evaluate(np.array([0.0, 1.0, 5.0]))
-    np.testing.assert_array_equal(q, np.tile(ref.q_d, (3, 1)))
+    assert q.shape == (3, 2) and all(tuple(row) == ref.q_d for row in q.tolist())
     assert not qd.any() and not qdd.any()
+    # three arrays of their own, writable: a caller (or the loop's result) may keep and change one
+    for a, b in ((q, qd), (q, qdd), (qd, qdd)):
+        assert not np.shares_memory(a, b)
+    assert all(a.flags.writeable and a.flags.c_contiguous for a in (q, qd, qdd))
+    q[0, 0] = 7.0
+    assert ref.evaluate(0.0)[0].tolist() == list(ref.q_d)
     for bad in ([], [[1.0, 2.0]], [np.nan]):
         with pytest.raises(ValueError, match="StepReference: q_d"):
             StepReference(bad)

@@ -39,8 +39,7 @@ def as_float_array(owner: str, name: str, value, *, shape: tuple | None = None) 
     shape : tuple of int, optional
         Required shape; ``None`` accepts any shape.
     """
-    if isinstance(value, (str, bytes)) or (isinstance(value, (list, tuple)) and any(
-            isinstance(v, (str, bytes)) for v in np.ravel(np.asarray(value, dtype=object)))):
+    if isinstance(value, (str, bytes)) or (isinstance(value, (list, tuple)) and _has_text(value)):
         raise ValueError(f"{owner}: {name} = {value!r} is invalid: must be a real number or array, not text")
     try:
         # a copy in C order: a frozen parameter object must not share (and so follow) the
@@ -50,9 +49,25 @@ def as_float_array(owner: str, name: str, value, *, shape: tuple | None = None) 
         raise ValueError(f"{owner}: {name} = {value!r} is invalid: must be a real number or array") from None
     if shape is not None and arr.shape != tuple(shape):
         raise ValueError(f"{owner}: {name} has shape {arr.shape}, expected {tuple(shape)}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{owner}: {name} = {fmt(arr)} is invalid: must be finite (no NaN or inf)")
     return arr
+
+
+_NUMBER = (int, float, np.number)
+
+
+def _has_text(seq) -> bool:
+    """Whether a list or tuple holds a str or bytes, at any depth (arrays of text in it included).
+
+    A flat sequence of numbers (the common case: per-joint gains, limits) is answered without
+    building numpy's object array, which cost half of :func:`per_joint`. A ragged sequence
+    leaves lists inside that object array: they are looked into too.
+    """
+    if all(isinstance(v, _NUMBER) for v in seq):
+        return False
+    return any(isinstance(v, (str, bytes)) or (isinstance(v, (list, tuple)) and _has_text(v))
+               for v in np.ravel(np.asarray(seq, dtype=object)))
 
 
 def writable_c(value) -> np.ndarray:
@@ -70,7 +85,7 @@ def require(ok, owner: str, name: str, value, allowed: str) -> None:
 
     The message reads ``"{owner}: {name} = {value} is invalid: must {allowed}"``.
     """
-    if not np.all(ok):
+    if not (ok.all() if isinstance(ok, np.ndarray) else np.all(ok)):   # ndarray.all: a third of np.all's time
         raise ValueError(f"{owner}: {name} = {fmt(value)} is invalid: must {allowed}")
 
 
@@ -86,8 +101,6 @@ def per_joint(owner: str, name: str, value, n: int, ok, allowed: str) -> np.ndar
     elif arr.shape != (n,):
         raise ValueError(f"{owner}: {name} = {fmt(arr)} is invalid: must be a scalar or have one value per joint, "
                          f"shape ({n},), got shape {arr.shape}")
-    else:
-        arr = arr.astype(float)
     require(ok(arr), owner, name, arr, allowed)
     return arr
 

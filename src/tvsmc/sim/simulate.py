@@ -213,7 +213,9 @@ def _prepare(ex: Experiment, shared: _SharedSamples | None = None):
     N = cfg.n_periods
 
     def times() -> np.ndarray:
-        return np.arange(N) * cfg.Ts
+        t = np.arange(N, dtype=np.float64)   # k exactly; one array, scaled in place
+        t *= cfg.Ts
+        return t
 
     q_d, qd_d, qdd_d = _sample_reference(ex, times()) if shared is None else shared.get(ex, times)
     if ex.external_torque is None:
