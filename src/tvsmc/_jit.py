@@ -32,17 +32,27 @@ from numba.core.caching import CompileResultCacheImpl, FunctionCache, IndexDataC
 __all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "is_model", "package_stamp", "note_plugin",
            "plugin_sources"]
 
-#: Options of every compiled function of the package.
-JIT_OPTIONS = {"nogil": True, "error_model": "numpy"}
+#: Options of every compiled function of the package. ``forceinline`` is set (False) so that
+#: it is never inherited: numba gives a function compiled while a ``forceinline=True`` one
+#: is being compiled that flag too, and the machine code of a shared helper would then depend
+#: on which caller compiled it first. ``@jit(forceinline=True)`` marks a function itself only.
+JIT_OPTIONS = {"nogil": True, "error_model": "numpy", "forceinline": False}
+#: The ``jit_options`` of a component implementation that is called, not inlined
+#: (``@overload(f, jit_options=OVERLOAD_OPTIONS)``).
+OVERLOAD_OPTIONS = {"error_model": "numpy"}
 #: Keyword arguments of ``numba.extending.overload`` for component implementations:
 #: ``@overload(plant_accel, **OVERLOAD)``. They are inlined into the caller (numba IR
 #: inlining): a component's model is then read in the loop's own function, where the compiler
 #: lifts the reads of its (loop-invariant) fields out of the loop. Called as separate
 #: functions, each call would copy the model and update reference counts of its arrays, which
 #: cost more than the two-link dynamics themselves.
-OVERLOAD = {"jit_options": {"error_model": "numpy"}, "inline": "always"}
-#: The ``jit_options`` alone (``@overload(f, jit_options=OVERLOAD_OPTIONS)``: not inlined).
-OVERLOAD_OPTIONS = OVERLOAD["jit_options"]
+#:
+#: ``_dbg_optnone``: numba also compiles each such implementation on its own, once per
+#: signature, only to check that it compiles (``_OverloadFunctionTemplate._build_impl``);
+#: what the caller gets is its typed IR, and that machine code never runs, so LLVM need not
+#: optimise it. It does not reach the functions the implementation calls (each compiles with
+#: its own options) nor the caller the IR is inlined into.
+OVERLOAD = {"jit_options": {**OVERLOAD_OPTIONS, "_dbg_optnone": True}, "inline": "always"}
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 

@@ -84,7 +84,7 @@ def _deriv(pm, pd, dm, q, qd, u, ext, tau, out_qdd):
     plant_accel(pm, pd, q, qd, tau, out_qdd)
 
 
-@jit
+@jit(forceinline=True)   # LLVM inlines the step into the loop: a call took ~74 words of arguments every period
 def rk4_step(pm, pd, dm, q, qd, u, ext, h, w):
     """One RK4 step of size h, in place on (q, qd); ``w`` is a (10, n) work array."""
     n = q.size
