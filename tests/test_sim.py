@@ -427,5 +427,6 @@ def test_reference_is_sampled_at_k_times_ts_exactly():
     res = simulate(ex)
     t_k = np.array([k * ex.config.Ts for k in range(ex.config.n_periods)])
     assert res.ok and res.t.shape == t_k.shape
+    assert res.t[-1] >= ex.config.T - 1e-9 * ex.config.Ts > res.t[-2]   # the record reaches T, one period past at most
     np.testing.assert_array_equal(res.t, t_k)
     np.testing.assert_array_equal(res.q_d, np.stack([np.sin(3.0 * t_k), t_k * t_k], -1))
