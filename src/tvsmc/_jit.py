@@ -29,8 +29,8 @@ import pickle
 
 from numba.core.caching import CompileResultCacheImpl, FunctionCache, IndexDataCacheFile, _CacheLocator
 
-__all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "is_model", "package_stamp", "note_plugin",
-           "plugin_sources"]
+__all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "overload_inline", "is_model", "package_stamp",
+           "note_plugin", "plugin_sources"]
 
 #: Options of every compiled function of the package. ``forceinline`` is set (False) so that
 #: it is never inherited: numba gives a function compiled while a ``forceinline=True`` one
@@ -40,8 +40,9 @@ JIT_OPTIONS = {"nogil": True, "error_model": "numpy", "forceinline": False}
 #: The ``jit_options`` of a component implementation that is called, not inlined
 #: (``@overload(f, jit_options=OVERLOAD_OPTIONS)``).
 OVERLOAD_OPTIONS = {"error_model": "numpy"}
-#: Keyword arguments of ``numba.extending.overload`` for component implementations:
-#: ``@overload(plant_accel, **OVERLOAD)``. They are inlined into the caller (numba IR
+#: Keyword arguments of ``numba.extending.overload`` for component implementations written as raw
+#: templates (``@overload(plant_accel, **OVERLOAD)``); the registry's own go through
+#: :func:`overload_inline`, which compiles less. They are inlined into the caller (numba IR
 #: inlining): a component's model is then read in the loop's own function, where the compiler
 #: lifts the reads of its (loop-invariant) fields out of the loop. Called as separate
 #: functions, each call would copy the model and update reference counts of its arrays, which
@@ -55,6 +56,60 @@ OVERLOAD_OPTIONS = {"error_model": "numpy"}
 OVERLOAD = {"jit_options": {**OVERLOAD_OPTIONS, "_dbg_optnone": True}, "inline": "always"}
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def overload_inline(stub, typer) -> None:
+    """``numba.extending.overload(stub, strict=False, **OVERLOAD)(typer)``, with less compiling.
+
+    ``typer(*argument_types)`` returns the implementation (a plain Python function) for those
+    types, or None. How the registry turns a component's functions into the loop's
+    (:func:`tvsmc.register`). Two things numba's template for an inlined overload
+    (``_OverloadFunctionTemplate``) does that buy nothing here are left out:
+
+    * it types the implementation again (its untyped passes and whole type inference) *every
+      time* the call is resolved, and type inference resolves each call again in every round of
+      its propagation, until no type changes: up to 20 times for a call in the loop, and as
+      often for the inlined calls inside that implementation. The signature depends only on the
+      argument types (numba keeps the typed IR it inlines keyed by them,
+      ``_inline_overloads[args]``), so here it is found once per argument types;
+    * it compiles the implementation on its own, once per signature, to machine code that
+      never runs (the caller inlines its typed IR): here its dispatcher never compiles. A
+      typing error in it is still reported, by its type inference.
+
+    First two-link ``simulate`` from an empty cache: 26-27 -> 15-16 s, the UR5's 35-37 ->
+    29 s (``benchmarks/bench_first_run.py``). The template is still numba's own
+    (``make_overload_template``), registered as ``overload`` registers it: only these
+    templates change, nothing global. An implementation must not use ``numba.literally``
+    (that needs the dispatcher to compile); none of the registry's roles takes a literal.
+    """
+    from numba.core import extending
+    from numba.core.typing.templates import infer_global, make_overload_template
+
+    opts = {**extending._overload_default_jit_options, **OVERLOAD_OPTIONS}
+    base = make_overload_template(stub, typer, opts, False, OVERLOAD["inline"])
+
+    def generic(self, args, kws):
+        key = (self.context, tuple(args), tuple(kws.items()))
+        memo = type(self)._signatures
+        if key not in memo:
+            memo[key] = base.generic(self, args, kws)
+        return memo[key]
+
+    def _get_jit_decorator(self):
+        jitter = base._get_jit_decorator(self)
+
+        def typing_only(**options):
+            def wrap(pyfunc):
+                disp = jitter(**options)(pyfunc)
+                disp._can_compile = False   # typed (numba types its IR for the caller), never compiled alone
+                return disp
+            return wrap
+        return typing_only
+
+    template = type(base)(base.__name__, (base,), {"generic": generic, "_signatures": {},
+                                                   "_get_jit_decorator": _get_jit_decorator})
+    extending.infer(template)
+    infer_global(stub, types.Function(template))
 
 
 @functools.lru_cache(maxsize=None)

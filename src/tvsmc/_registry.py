@@ -36,7 +36,7 @@ from dataclasses import MISSING, dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from ._jit import OVERLOAD, is_model, note_plugin
+from ._jit import is_model, note_plugin, overload_inline
 
 __all__ = ["Key", "param", "register", "define_role", "lookup", "components", "component_keys", "role_of",
            "config_hooks", "ROLES", "ENTRY_POINT_GROUP"]
@@ -171,13 +171,11 @@ def _const(value):
 
 
 def _write_overload(stub, model_cls, impl) -> None:
-    from numba.extending import overload
-
     def typer(*args):
         if is_model(args[0], model_cls):
             return impl
 
-    overload(stub, strict=False, **OVERLOAD)(typer)
+    overload_inline(stub, typer)
 
 
 def register(role: str, name: str, *, model: type | None = None, config=None, **impls) -> Callable[[type], type]:

@@ -39,7 +39,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
 from .._registry import param, register
 from .._validation import per_joint, require

@@ -35,13 +35,12 @@ Stateless (state_size 0). Units: alpha1 [rad^(1-a1)/s], beta1 [rad^(1-b1)/s], al
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
-from .._jit import OVERLOAD, is_model, jit
+from .._jit import jit
 from .._params import params_eq, params_hash
 from .._registry import param, register
 from .._validation import per_joint, require

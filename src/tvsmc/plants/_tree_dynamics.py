@@ -58,8 +58,10 @@ def tree_work(n):
 # ---------------------------------------------------------------------- spatial helpers
 # The small helpers below are plain compiled functions, not inlined in numba's IR: LLVM inlines
 # them anyway (same run time), and numba no longer types a copy of each at every call site, which
-# halves the compile time of tree_accel and tree_regressor (benchmarks/bench_compile.py). The
-# recursions that call them (_forward_pass, ...) stay inlined (IR inlining of those is faster).
+# halves the compile time of tree_accel and tree_regressor (numba's compile events). The
+# recursions that call them (_forward_pass, ...) are inlined by LLVM too (forceinline), where
+# numba's IR inlining copied each into every caller: a first UR5 simulate compiles 7 % less
+# (33.4-34.5 against 35.6-37.1 s), the loop runs as fast (87.3-88.6 against 87.8-91.5 ms).
 @jit(fastmath=_FM)
 def _motion_to_child(W, i, w0, w1, w2, v0, v1, v2):
     """Motion [w; v] of the parent's frame, expressed in frame i."""
@@ -177,7 +179,7 @@ def tree_world_placements(model, q, W, Rw, pw):
 
 
 # ---------------------------------------------------------------------- inverse dynamics
-@jit(inline="always", fastmath=_FM)
+@jit(forceinline=True, fastmath=_FM)
 def _forward_pass(model, W, qd, v, vd, use_vel, use_acc, use_grav):
     """Rows V (qd), Vr (v) and Ar (vd, Jdot(qd) v, gravity) of every body; placements done."""
     n = W.shape[0]
@@ -222,7 +224,7 @@ def tree_rnea(model, W, q, qd, v, vd, use_vel, use_acc, use_grav, out):
     _tree_rnea_placed(model, W, qd, v, vd, use_vel, use_acc, use_grav, out)
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(forceinline=True, fastmath=_FM)
 def _tree_rnea_placed(model, W, qd, v, vd, use_vel, use_acc, use_grav, out):
     n = W.shape[0]
     pi = model.inertia
@@ -253,7 +255,7 @@ def _tree_rnea_placed(model, W, qd, v, vd, use_vel, use_acc, use_grav, out):
                 W[lam, _F + k] += f[k]
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(forceinline=True, fastmath=_FM)
 def _tree_bias_placed(model, W, qd, out):
     """``C(q, qd) qd + g(q)`` by the classical RNEA (v = qd, vd = 0: ``f = I a + V x* I V``)."""
     n = W.shape[0]
@@ -298,7 +300,7 @@ def _tree_bias_placed(model, W, qd, out):
 
 
 # ---------------------------------------------------------------------- mass matrix, forward dynamics
-@jit(inline="always", fastmath=_FM)
+@jit(forceinline=True, fastmath=_FM)
 def _inertia_to_parent(W, i, src, dst):
     """Add body-i parameters ``src`` (10,), expressed in frame i, to ``dst`` (10,) in the parent frame.
 
@@ -338,7 +340,7 @@ def _inertia_to_parent(W, i, src, dst):
     dst[9] += t20 * R[6] + t21 * R[7] + t22 * R[8] + m * (pp - p2 * p2) + ph - 2.0 * p2 * hr2
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(forceinline=True, fastmath=_FM)
 def _tree_crba_placed(model, W, M):
     """Composite-rigid-body algorithm (Featherstone 2008, sec. 6.2); placements done."""
     n = W.shape[0]
@@ -432,7 +434,7 @@ def _project(t0, t1, t2, t3, t4, t5, w0, w1, w2, u0, u1, u2):
             t0 * w0, t0 * w1 + t1 * w0, t1 * w1, t0 * w2 + t2 * w0, t1 * w2 + t2 * w1, t2 * w2)
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(forceinline=True, fastmath=_FM)
 def _ancestor_axes(model, W, n):
     """Ancestor axes S_j of every body i expressed in frame i, into ``W[i, _J + 6 j:_J + 6 j + 6]``."""
     for i in range(n):
@@ -449,7 +451,7 @@ def _ancestor_axes(model, W, n):
             j = model.parent[j]
 
 
-@jit(inline="always", fastmath=_FM)
+@jit(forceinline=True, fastmath=_FM)
 def _body_regressor(model, W, i, Y, col):
     """Body i's ten columns of the regressor: ``Y[j, col + k] = H[j, 10 i + k]`` for j = i and its ancestors.
 

@@ -327,11 +327,9 @@ def _regressor_terms_fallback(model, data, q, qd, v, vd, cols, work, est, HB):
 
 
 def _install_regressor_terms_fallback():
-    from numba.extending import overload
+    from .._jit import overload_inline
 
-    from .._jit import OVERLOAD
-
-    overload(plant_regressor_terms, strict=False, **OVERLOAD)(_regressor_terms_fallback)
+    overload_inline(plant_regressor_terms, _regressor_terms_fallback)
 
 
 _install_regressor_terms_fallback()

@@ -79,7 +79,7 @@ def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, plan
                     rec_q, rec_qd, rec_qm, rec_qdm, rec_ucmd, rec_u, rec_diag)
 
 
-@jit(_nrt=False)
+@jit(_nrt=False, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pdata, ctrl, cdata, state, sensor,
              sdata, delay, ddata, actuator, disturbance, integrator, state_bound, record_every, work, diag, rec_t, rec_q, rec_qd,
              rec_qm, rec_qdm, rec_ucmd, rec_u, rec_diag):
