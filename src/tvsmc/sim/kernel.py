@@ -88,7 +88,8 @@ def _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pd
     Compiled without reference counting (``_nrt=False``): the arrays belong to
     :func:`run_closed_loop`, which outlives this call, so the reads of the components' array
     fields in the loop cost nothing; and nothing here may allocate, which the compiler
-    enforces.
+    enforces. No Python or C wrapper: only :func:`run_closed_loop` calls it (a first
+    ``simulate`` compiles 0.6 s less).
     """
     n = q.size
     N = ref_q.shape[0]
