@@ -76,8 +76,10 @@ def overload_inline(stub, typer) -> None:
       never runs (the caller inlines its typed IR): here its dispatcher never compiles. A
       typing error in it is still reported, by its type inference.
 
-    First two-link ``simulate`` from an empty cache: 26-27 -> 15-16 s, the UR5's 35-37 ->
-    29 s (``benchmarks/bench_first_run.py``). The template is still numba's own
+    A first two-link ``simulate`` from an empty cache, in one slow phase of the machine:
+    26.2-27.4 s with numba's template, 20.9-21.3 s with the first change, 15.9-16.5 s with both;
+    a first UR5 ``simulate`` 42.0 -> 29.3 s for the second (``benchmarks/bench_first_run.py``
+    times them). The template is still numba's own
     (``make_overload_template``), registered as ``overload`` registers it: only these
     templates change, nothing global. An implementation must not use ``numba.literally``
     (that needs the dispatcher to compile); none of the registry's roles takes a literal.
