@@ -45,19 +45,25 @@ def _caller_source():
     return numba.njit(caller)
 
 
-@pytest.fixture
-def generic_calls(monkeypatch):
-    """Calls of numba's own ``_OverloadFunctionTemplate.generic`` on ``_stub``'s template, by args."""
+def _count_generic(monkeypatch, stub) -> list:
+    """Record the argument types of each call of numba's own ``_OverloadFunctionTemplate.generic``
+    on a template of ``stub`` (for the test only)."""
     calls = []
     base = templates._OverloadFunctionTemplate.generic
 
     def counting(self, args, kws):
-        if getattr(self.key, "__func__", self.key) is _stub:
+        if getattr(self.key, "__func__", self.key) is stub:
             calls.append(tuple(args))
         return base(self, args, kws)
 
     monkeypatch.setattr(templates._OverloadFunctionTemplate, "generic", counting)
     return calls
+
+
+@pytest.fixture
+def generic_calls(monkeypatch):
+    """Calls of numba's own template ``generic`` on ``_stub``'s template, by argument types."""
+    return _count_generic(monkeypatch, _stub)
 
 
 def test_results_follow_the_implementation_for_each_argument_type():
@@ -82,7 +88,7 @@ def test_the_implementation_is_typed_once_per_argument_types(generic_calls):
     assert len(generic_calls) == 2 and generic_calls[0] != generic_calls[1]
 
 
-def test_numba_alone_types_it_at_every_resolution(generic_calls):
+def test_numba_alone_types_it_at_every_resolution(monkeypatch):
     # the premise of the memo: numba's own overload types the same call more than once
     from numba.extending import overload
 
@@ -94,25 +100,16 @@ def test_numba_alone_types_it_at_every_resolution(generic_calls):
             return _twice
 
     overload(stub2, strict=False, inline="always")(typer2)
-    plain = []
-    base = templates._OverloadFunctionTemplate.generic
+    plain = _count_generic(monkeypatch, stub2)
 
-    def counting(self, args, kws):
-        if getattr(self.key, "__func__", self.key) is stub2:
-            plain.append(tuple(args))
-        return base(self, args, kws)
+    @numba.njit
+    def caller(x, out):
+        r = x[0]
+        for _ in range(3):
+            r = stub2(x, out)
+        return r
 
-    templates._OverloadFunctionTemplate.generic = counting
-    try:
-        @numba.njit
-        def caller(x, out):
-            r = x[0]
-            for _ in range(3):
-                r = stub2(x, out)
-            return r
-        caller(np.ones(2, dtype=np.float32), np.zeros(2, dtype=np.float32))
-    finally:
-        templates._OverloadFunctionTemplate.generic = base
+    caller(np.ones(2, dtype=np.float32), np.zeros(2, dtype=np.float32))
     assert len(plain) >= 2 and len(set(plain)) == 1, plain
 
 
