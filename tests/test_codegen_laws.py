@@ -287,6 +287,35 @@ M4_RTOL = 1e-4
 M4_ROWS = 120
 
 
+def test_step_instructions_counts_the_trace_lines_between_marks():
+    """Counted by hand: a step is the Trace lines after a line whose pc is the mark, up to the next one.
+
+    A pc printed without its zeros still is the mark; the mark's value in another field, a pc that
+    only ends in the mark's digits, and a line that is not a Trace line are not marks, and the
+    last is not counted; an unpaired mark at the end gives no count; the first line may be a mark.
+    """
+    from tvsmc.codegen.m4 import step_instructions
+
+    def trace(pc, flags="00000110"):
+        return f"Trace 0: 0x7f3c2c000100 [00800408/{pc}/{flags}/ff000201] fn"
+
+    lines = [trace("000004a0"),                        # mark: step 1 begins
+             trace("000004a2"),                        # 1
+             "Linking TBs 0x7f3c [000004a0] index 0 -> 0x7f3d [00000500]",
+             trace("00000500", flags="000004a0"),      # 2 (the mark's value as the flags)
+             trace("4a0"),                             # 3, mark: step 1 ends
+             trace("000014a0"),                        # ends in the mark's digits: not a mark
+             trace("000004a0"),                        # mark: step 2 begins
+             trace("00000502"),                        # 1
+             "Chain 0: 0x7f3c2c000100 [00800408/000004a0/00000110/ff000201] fn",
+             trace("000004a0"),                        # 2, mark: step 2 ends
+             trace("000004a0")]                        # an unpaired mark
+    log = ("\n".join(lines) + "\n").encode()
+    assert step_instructions(log, 0x4a0).tolist() == [3, 2]
+    assert step_instructions(log, 0x500).tolist() == []   # one mark: no pair
+    assert step_instructions(b"", 0x4a0).tolist() == []
+
+
 def _m4_rows(ex, res):
     rows = np.column_stack(_inputs(ex, res))
     step = max(1, rows.shape[0] // M4_ROWS)

@@ -247,7 +247,44 @@ class M4Run:
     instructions: np.ndarray | None
 
 
-_PC = re.compile(rb"Trace [^\[]*\[[0-9a-f]+/([0-9a-f]+)/")
+_TRACE = re.compile(rb"Trace [^\[\n]*\[[0-9a-f]+/([0-9a-f]+)/")
+
+
+def step_instructions(log: bytes, mark: int) -> np.ndarray:
+    """Instructions of each step in a QEMU execution log written with ``-singlestep -d exec,nochain``.
+
+    Each line ``Trace <cpu>: <host> [<cs_base>/<pc>/<flags>/<cflags>] <symbol>`` is one executed
+    translation block, which ``-singlestep`` makes one guest instruction. The replay calls
+    ``tvsmc_mark`` (at guest address ``mark``) before and after every ``tvsmc_controller_step``: a
+    step's count is the number of Trace lines after the first line of the pair whose pc is
+    ``mark``, up to and including the second.
+
+    The log holds a line per instruction (2.4 million, 180 MB, for the UR5's 120 steps): the
+    lines at ``mark`` are found with ``bytes.find`` and the lines between them counted with
+    ``bytes.count``, both in C; a Python loop over the lines took 4.7 s of the 5 s of a count.
+
+    Parameters
+    ----------
+    log : bytes
+        The log's contents; only lines that begin with ``Trace`` are counted.
+    mark : int
+        Guest address of ``tvsmc_mark`` (the Thumb bit cleared).
+
+    Returns
+    -------
+    ndarray of int64, one count per complete pair of marks.
+    """
+    key = b"%x/" % mark
+    starts = []                                   # where each Trace line with pc == mark begins
+    i = log.find(key)
+    while i >= 0:
+        line = log.rfind(b"\n", 0, i) + 1
+        m = _TRACE.match(log, line)
+        if m is not None and m.end(1) == i + len(key) - 1 and int(m.group(1), 16) == mark:
+            starts.append(line)
+        i = log.find(key, i + 1)
+    # Trace lines beginning in (a, b]: each is preceded by the newline at its start - 1, in [a, b)
+    return np.array([log.count(b"\nTrace ", a, b + 6) for a, b in zip(starts[0::2], starts[1::2])], dtype=np.int64)
 
 
 def _symbol(elf: Path, name: str) -> int:
@@ -291,19 +328,5 @@ def run_m4(elf: str | os.PathLike, *, count: bool = False, timeout: float = 300.
         out = np.array([[int(w, 16) for w in ln] for ln in lines], dtype=np.uint32).view(np.float32)
         counts = None
         if count:
-            mark = _symbol(elf, "tvsmc_mark")
-            counts, start, seen = [], None, 0
-            with open(log, "rb") as fh:
-                for line in fh:
-                    m = _PC.search(line)
-                    if m is None:
-                        continue
-                    seen += 1
-                    if int(m.group(1), 16) == mark:
-                        if start is None:
-                            start = seen
-                        else:
-                            counts.append(seen - start)
-                            start = None
-            counts = np.array(counts, dtype=np.int64)
+            counts = step_instructions(log.read_bytes(), _symbol(elf, "tvsmc_mark"))
     return M4Run(out, counts)
