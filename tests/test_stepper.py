@@ -65,8 +65,10 @@ def test_every_registered_law_is_covered():
     assert len(LAWS) >= 15 and set(_TUNED) <= set(LAWS)
 
 
+# A law's two cases on one xdist worker: the second loads what the first compiled (on two workers at
+# once both compiled it, 2-6 s each)
 @pytest.mark.parametrize("kind", ["arrays", "lists"])
-@pytest.mark.parametrize("name", LAWS)
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xdist_group(f"stepper_{n}")) for n in LAWS])
 def test_stepper_gives_the_bits_of_step(name, kind):
     ctl = _law(name)
     stepper = ctl.stepper()
