@@ -287,33 +287,40 @@ M4_RTOL = 1e-4
 M4_ROWS = 120
 
 
-def test_step_instructions_counts_the_trace_lines_between_marks():
-    """Counted by hand: a step is the Trace lines after a line whose pc is the mark, up to the next one.
+def test_step_instructions_counts_the_blocks_between_marks():
+    """Counted by hand: a step is the instructions of the blocks run from one mark up to the next.
 
-    A pc printed without its zeros still is the mark; the mark's value in another field, a pc that
-    only ends in the mark's digits, and a line that is not a Trace line are not marks, and the
-    last is not counted; an unpaired mark at the end gives no count; the first line may be a mark.
+    A block's size is its translation's instruction lines; a block is known by its host code
+    address when it runs again; a second translation at the same pc (other flags, whose value is
+    the mark's) is a block of its own and no mark; an unpaired mark at the end gives no count; a
+    block that runs with no translation logged is a named error.
     """
     from tvsmc.codegen.m4 import step_instructions
 
-    def trace(pc, flags="00000110"):
-        return f"Trace 0: 0x7f3c2c000100 [00800408/{pc}/{flags}/ff000201] fn"
+    def translation(symbol, pcs):
+        return ["----------------", f"IN: {symbol}", *(f"0x{pc:08x}:  4770       nop" for pc in pcs), ""]
 
-    lines = [trace("000004a0"),                        # mark: step 1 begins
-             trace("000004a2"),                        # 1
-             "Linking TBs 0x7f3c [000004a0] index 0 -> 0x7f3d [00000500]",
-             trace("00000500", flags="000004a0"),      # 2 (the mark's value as the flags)
-             trace("4a0"),                             # 3, mark: step 1 ends
-             trace("000014a0"),                        # ends in the mark's digits: not a mark
-             trace("000004a0"),                        # mark: step 2 begins
-             trace("00000502"),                        # 1
-             "Chain 0: 0x7f3c2c000100 [00800408/000004a0/00000110/ff000201] fn",
-             trace("000004a0"),                        # 2, mark: step 2 ends
-             trace("000004a0")]                        # an unpaired mark
+    def run(host, pc, flags="00000110"):
+        return f"Trace 0: 0x{host:x} [00800408/{pc:08x}/{flags}/ff000200] fn"
+
+    mark, step, step2 = (0x7f0000000100, 0x4a0), (0x7f0000000200, 0x500), (0x7f0000000300, 0x500)
+    lines = [*translation("tvsmc_mark", [0x4a0]), run(*mark),         # step 1: the mark's block, 1
+             *translation("step", [0x500, 0x502, 0x504]), run(*step),  # + 3
+             run(*step),                                                # + 3 (known by its host address)
+             run(*mark),                                                # = 7
+             run(*step),
+             *translation("step", [0x500, 0x502]), run(*step2, flags="000004a0"),
+             run(*mark),                                                # step 2: 1
+             run(*step2, flags="000004a0"),                             # + 2
+             run(*step),                                                # + 3
+             run(*mark),                                                # = 6
+             run(*mark)]                                                # unpaired
     log = ("\n".join(lines) + "\n").encode()
-    assert step_instructions(log, 0x4a0).tolist() == [3, 2]
-    assert step_instructions(log, 0x500).tolist() == []   # one mark: no pair
+    assert step_instructions(log, 0x4a0).tolist() == [7, 6]
+    assert step_instructions(log, 0x504).tolist() == []    # inside a block: never a block's entry
     assert step_instructions(b"", 0x4a0).tolist() == []
+    with pytest.raises(ValueError, match="host address 0x7f0000000300"):
+        step_instructions(("\n".join(lines[:5] + [run(*step2)]) + "\n").encode(), 0x4a0)
 
 
 def _m4_rows(ex, res):

@@ -6,8 +6,8 @@ baked in as a ``static const`` table of float inputs, outputs written through AR
 semihosting as the hex bits of each float: no stdio, no newlib syscalls) and links it for
 the board's memory map; :func:`run_m4` runs it under ``qemu-system-arm -M mps2-an386`` and
 returns the outputs, and optionally the exact number of instructions of each ``step``:
-QEMU's execution log (``-d exec,nochain`` with one instruction per translation block) is
-counted between two calls of a marker function around each step.
+QEMU's execution log (``-d in_asm,exec,nochain``: each translation block's instructions, and
+each run of a block) is counted between two calls of a marker function around each step.
 
 Compiler flags: :data:`M4_FLAGS` (``-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16
 -mfloat-abi=hard -O2 -ffp-contract=off``): no fused multiply-adds, as on the host, so the two
@@ -247,44 +247,64 @@ class M4Run:
     instructions: np.ndarray | None
 
 
-_TRACE = re.compile(rb"Trace [^\[\n]*\[[0-9a-f]+/([0-9a-f]+)/")
+#: QEMU 7.2's log with ``-d in_asm,exec,nochain``: a translation block's guest instructions when it is
+#: translated ("IN: <symbol>", one "0x<pc>: ..." line per instruction), then a Trace line each time a
+#: block runs ("Trace <cpu>: <host code> [<cs_base>/<pc>/<flags>/<cflags>] <symbol>")
+_LOG_EVENT = re.compile(rb"^IN:[^\n]*\n((?:0x[0-9a-f]+:[^\n]*\n)+)|^Trace [^:\n]*: (0x[0-9a-f]+) \[[0-9a-f]+/([0-9a-f]+)/",
+                        re.M)
 
 
 def step_instructions(log: bytes, mark: int) -> np.ndarray:
-    """Instructions of each step in a QEMU execution log written with ``-singlestep -d exec,nochain``.
+    """Instructions of each step in a QEMU log written with ``-d in_asm,exec,nochain``.
 
-    Each line ``Trace <cpu>: <host> [<cs_base>/<pc>/<flags>/<cflags>] <symbol>`` is one executed
-    translation block, which ``-singlestep`` makes one guest instruction. The replay calls
-    ``tvsmc_mark`` (at guest address ``mark``) before and after every ``tvsmc_controller_step``: a
-    step's count is the number of Trace lines after the first line of the pair whose pc is
-    ``mark``, up to and including the second.
-
-    The log holds a line per instruction (2.4 million, 180 MB, for the UR5's 120 steps): the
-    lines at ``mark`` are found with ``bytes.find`` and the lines between them counted with
-    ``bytes.count``, both in C; a Python loop over the lines took 4.7 s of the 5 s of a count.
+    With ``nochain`` every run of a translation block is a Trace line, and a block runs whole
+    (the replay takes no interrupt and no fault; a semihosting call ends its block). A block's
+    size is the number of instruction lines of its translation (``in_asm``), which is logged
+    right before the block first runs; the block is known afterwards by its host code address.
+    The replay calls ``tvsmc_mark`` (at guest address ``mark``, the entry of a block) before and
+    after every ``tvsmc_controller_step``: a step's count is the instructions of the blocks run
+    from the first of the pair up to the second (exclusive), the same number as counting the
+    lines of a ``-singlestep`` log, where every block is one instruction (checked on every law
+    of both arms: docs/codegen.md). This log is 12 times shorter and QEMU writes it 11 times
+    faster (UR5, 120 steps: 0.4 s against 4.7 s, one write system call per line).
 
     Parameters
     ----------
     log : bytes
-        The log's contents; only lines that begin with ``Trace`` are counted.
+        The log's contents.
     mark : int
         Guest address of ``tvsmc_mark`` (the Thumb bit cleared).
 
     Returns
     -------
     ndarray of int64, one count per complete pair of marks.
+
+    Raises
+    ------
+    ValueError
+        If a block runs whose translation is not in the log.
     """
-    key = b"%x/" % mark
-    starts = []                                   # where each Trace line with pc == mark begins
-    i = log.find(key)
-    while i >= 0:
-        line = log.rfind(b"\n", 0, i) + 1
-        m = _TRACE.match(log, line)
-        if m is not None and m.end(1) == i + len(key) - 1 and int(m.group(1), 16) == mark:
-            starts.append(line)
-        i = log.find(key, i + 1)
-    # Trace lines beginning in (a, b]: each is preceded by the newline at its start - 1, in [a, b)
-    return np.array([log.count(b"\nTrace ", a, b + 6) for a, b in zip(starts[0::2], starts[1::2])], dtype=np.int64)
+    size: dict[bytes, int] = {}    # host code address -> guest instructions of the block there
+    pending = None                 # the size of the block translated last, not yet seen running
+    counts, start, done = [], None, 0
+    for m in _LOG_EVENT.finditer(log):
+        if m.group(1) is not None:
+            pending = m.group(1).count(b"\n")
+            continue
+        host = m.group(2)
+        if pending is not None:
+            size[host], pending = pending, None
+        if host not in size:
+            raise ValueError(f"QEMU log: the block at host address {host.decode()} runs before its translation "
+                             "is logged (was the log written with -d in_asm,exec,nochain?)")
+        if int(m.group(3), 16) == mark:
+            if start is None:
+                start = done
+            else:
+                counts.append(done - start)
+                start = None
+        done += size[host]
+    return np.array(counts, dtype=np.int64)
 
 
 def _symbol(elf: Path, name: str) -> int:
@@ -302,8 +322,8 @@ def run_m4(elf: str | os.PathLike, *, count: bool = False, timeout: float = 300.
     ----------
     elf : path
     count : bool
-        Also count the instructions of every step (QEMU's execution log, one instruction per
-        translation block; slower, keep the replay short).
+        Also count the instructions of every step (:func:`step_instructions` on QEMU's
+        execution log; slower, keep the replay short).
     timeout : float
         Seconds before QEMU is stopped.
     """
@@ -316,7 +336,7 @@ def run_m4(elf: str | os.PathLike, *, count: bool = False, timeout: float = 300.
                "-chardev", f"file,id=semi,path={console}", "-semihosting-config", "enable=on,target=native,chardev=semi",
                "-kernel", str(elf)]
         if count:
-            cmd += ["-singlestep", "-d", "exec,nochain", "-D", str(log)]
+            cmd += ["-d", "in_asm,exec,nochain", "-D", str(log)]
         try:
             proc = subprocess.run(cmd, capture_output=True, timeout=timeout, check=False)
         except subprocess.TimeoutExpired:
