@@ -265,8 +265,9 @@ def step_instructions(log: bytes, mark: int) -> np.ndarray:
     after every ``tvsmc_controller_step``: a step's count is the instructions of the blocks run
     from the first of the pair up to the second (exclusive), the same number as counting the
     lines of a ``-singlestep`` log, where every block is one instruction (checked on every law
-    of both arms: docs/codegen.md). This log is 12 times shorter and QEMU writes it 11 times
-    faster (UR5, 120 steps: 0.4 s against 4.7 s, one write system call per line).
+    of both arms: docs/codegen.md). This log is 12 times shorter, and QEMU runs 11 times faster
+    with it (UR5, 120 steps: 0.4 s against 4.7 s), since QEMU makes a ``write`` system call per
+    line of its log: 2.3 million of them for the single-step log.
 
     Parameters
     ----------
