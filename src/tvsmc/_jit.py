@@ -12,6 +12,13 @@ Components dispatch through numba ``@overload`` on the *type* of their compiled 
 :class:`typing.NamedTuple` class per component kind, see :func:`is_model`); unlike functions
 passed as arguments, this keeps the disk cache valid across processes.
 
+Wrappers: numba gives every compiled function a Python (CPython) wrapper and a C (cfunc)
+wrapper, which compiled callers never use. The package's functions get no C wrapper (no kernel
+is passed as a first-class function); a kernel only compiled code calls is marked
+``@jit(inner=True)`` and gets no Python wrapper either. A call of such a kernel from Python
+(a test, a notebook) goes to a twin compiled with its wrapper on first use, cached in files of
+its own, so it works as before.
+
 Nothing here changes numba's global state: the locator applies only to functions decorated
 with :func:`jit`.
 """
@@ -24,6 +31,7 @@ import os
 from pathlib import Path
 
 import numba
+import numba.core.registry
 from numba.core import types
 import pickle
 
@@ -36,10 +44,10 @@ __all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "overload_inlin
 #: it is never inherited: numba gives a function compiled while a ``forceinline=True`` one
 #: is being compiled that flag too, and the machine code of a shared helper would then depend
 #: on which caller compiled it first. ``@jit(forceinline=True)`` marks a function itself only.
-JIT_OPTIONS = {"nogil": True, "error_model": "numpy", "forceinline": False}
+JIT_OPTIONS = {"nogil": True, "error_model": "numpy", "forceinline": False, "no_cfunc_wrapper": True}
 #: The ``jit_options`` of a component implementation that is called, not inlined
 #: (``@overload(f, jit_options=OVERLOAD_OPTIONS)``).
-OVERLOAD_OPTIONS = {"error_model": "numpy"}
+OVERLOAD_OPTIONS = {"error_model": "numpy", "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 #: Keyword arguments of ``numba.extending.overload`` for component implementations written as raw
 #: templates (``@overload(plant_accel, **OVERLOAD)``); the registry's own go through
 #: :func:`overload_inline`, which compiles less. They are inlined into the caller (numba IR
@@ -280,14 +288,50 @@ def _walk(ty, found: set, seen: set) -> None:
         _walk(dtype, found, seen)
 
 
-def jit(fn=None, **options):
+class _TwinLocator(_PackageLocator):
+    """The cache files of an inner function's twin (compiled with its Python wrapper) are its own."""
+
+    def get_disambiguator(self) -> str:
+        return f"{self._lineno}-py"
+
+
+class _TwinCacheImpl(CompileResultCacheImpl):
+    _locator_classes = [_TwinLocator]
+
+
+class _TwinCache(_PackageCache):
+    _impl_class = _TwinCacheImpl
+
+
+class _InnerDispatcher(numba.core.registry.CPUDispatcher):
+    """A dispatcher compiled for callers in compiled code only: no Python wrapper.
+
+    A call from Python goes to a twin of the same function, compiled (and cached) with its
+    wrapper on first use, so such a call still works (tests call the kernels directly)."""
+
+    def __call__(self, *args, **kws):
+        twin = self.__dict__.get("_twin")
+        if twin is None:
+            twin = numba.njit(**{**self._tvsmc_options, "no_cpython_wrapper": False, "cache": False})(self.py_func)
+            twin._cache = _TwinCache(twin.py_func)
+            self._twin = twin
+        return twin(*args, **kws)
+
+
+def jit(fn=None, *, inner=False, **options):
     """``numba.njit`` with the package's options and a cache keyed to all package sources.
 
     Use as ``@jit`` or ``@jit(fastmath=False)``; ``options`` override :data:`JIT_OPTIONS`.
+    ``inner=True``: a function only compiled code calls; its machine code has no Python wrapper
+    (a call from Python compiles a twin with one).
     """
     def wrap(f):
-        disp = numba.njit(**{**JIT_OPTIONS, **options, "cache": False})(f)
+        opts = {**JIT_OPTIONS, **options}
+        disp = numba.njit(**{**opts, **({"no_cpython_wrapper": True} if inner else {}), "cache": False})(f)
         disp._cache = _PackageCache(disp.py_func)  # what Dispatcher.enable_caching does, with our locator
+        if inner:
+            disp.__class__ = _InnerDispatcher
+            disp._tvsmc_options = opts
         return disp
 
     return wrap if fn is None else wrap(fn)

@@ -29,7 +29,7 @@ POW_MAX = 1e300
 _LOG_MAX = math.log(POW_MAX)
 
 
-@jit
+@jit(inner=True)
 def apow(x, a):
     """|x|^a for finite x and real a, capped at POW_MAX; apow(0, a) = 0 for a > 0, 1 for a = 0."""
     if x != x:
@@ -45,7 +45,7 @@ def apow(x, a):
     return math.exp(la)
 
 
-@jit
+@jit(inner=True)
 def spow(x, a):
     """sign(x) |x|^a (the signed power sig(x)^a), capped at +-POW_MAX; spow(0, a) = 0."""
     if x != x:

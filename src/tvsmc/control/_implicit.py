@@ -62,18 +62,18 @@ def check_discretisation(owner: str, value) -> None:
                          + ", ".join(repr(d) for d in DISCRETISATIONS))
 
 
-@jit
+@jit(inner=True)
 def proj_box(x):
     """The projection of x onto [-1, 1]."""
     return min(1.0, max(-1.0, x))
 
 
-@jit
+@jit(inner=True)
 def _sgn(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
-@jit
+@jit(inner=True)
 def implicit_switch_i(M, K_i, gamma_i, h, sigma, i):
     """The implicit switch of joint i: proj(((M - h K) sigma)_i / (h gamma_i)) (module notes).
 
@@ -103,14 +103,14 @@ def implicit_switch_i(M, K_i, gamma_i, h, sigma, i):
     return proj_box(w / hg) if hg > 0.0 else _sgn(w)
 
 
-@jit
+@jit(inner=True)
 def implicit_switch(M, K, gamma, h, sigma, xi):
     """:func:`implicit_switch_i` for every joint into ``xi`` (n,); K, gamma (n,)."""
     for i in range(sigma.size):
         xi[i] = implicit_switch_i(M, K[i], gamma[i], h, sigma, i)
 
 
-@jit
+@jit(inner=True)
 def implicit_super_twisting(s, z, h, k1, k2):
     """One implicit super-twisting step (Brogliato, Polyakov and Efimov 2020; module notes).
 

@@ -64,7 +64,7 @@ class ASTModel(NamedTuple):
     plant: tuple
 
 
-@jit
+@jit(inner=True)
 def _sgn(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 

@@ -72,7 +72,7 @@ class GSMCModel(NamedTuple):
 JOINT_ROWS = ("kind", "c", "K", "D", "phi", "tf", "tn")
 
 
-@jit
+@jit(inner=True)
 def _forcing(kind, t, c, e0, de0, alpha, tn, tf):
     """(f, f') of one joint's forcing function; the closed forms live in tvsmc.forcing."""
     if kind == 2.0:
@@ -84,7 +84,7 @@ def _forcing(kind, t, c, e0, de0, alpha, tn, tf):
     return r[0], r[1]
 
 
-@jit
+@jit(inner=True)
 def gsmc_init(model, t0, q, qd, q_d, qd_d, state):
     """Fill ``state`` from the error at the start: e0 = q - q_d, de0 = qd - qd_d, alpha (14)."""
     n = q.size

@@ -61,7 +61,7 @@ class STModel(NamedTuple):
     implicit: bool = False   # the implicit step of Brogliato, Polyakov and Efimov (2020)
 
 
-@jit
+@jit(inner=True)
 def _sgn(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 

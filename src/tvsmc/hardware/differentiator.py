@@ -112,7 +112,7 @@ def effective_gains(order: int, L) -> np.ndarray:
     return np.ascontiguousarray(kap[None, :] * L[:, None] ** (np.arange(1, n + 2) / (n + 1))[None, :])
 
 
-@jit
+@jit(inner=True)
 def hd_step(z, f, tau, g):
     """One step of the homogeneous discrete differentiator (Livne and Levant 2014), in place.
 

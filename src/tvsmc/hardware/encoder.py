@@ -14,13 +14,13 @@ from .._jit import jit
 __all__ = ["encoder_count", "encoder_angle"]
 
 
-@jit
+@jit(inner=True)
 def encoder_count(q, q_zero, delta):
     """Encoder count of angle q (zeroed at q_zero)."""
     return math.floor((q - q_zero) / delta + 0.5)
 
 
-@jit
+@jit(inner=True)
 def encoder_angle(q, q_zero, delta):
     """Measured angle: q_zero + count delta (delta = 0: exact)."""
     if delta > 0.0:

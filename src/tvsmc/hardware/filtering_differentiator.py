@@ -73,7 +73,7 @@ def filtering_gains(order: int, filtering_order: int, L) -> np.ndarray:
     return effective_gains(N, L)
 
 
-@jit
+@jit(inner=True)
 def fd_step(x, nf, f, tau, g):
     """One step of the discrete filtering differentiator (module notes), in place.
 

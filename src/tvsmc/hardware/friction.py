@@ -51,7 +51,7 @@ def fast_tanh(x):
     return math.copysign(r, x)
 
 
-@jit
+@jit(inner=True)
 def _add_friction(fc, fv, vs, qd, tau):
     for i in range(qd.size):
         # a joint without Coulomb friction skips its tanh (an exp): Hardware.ideal's zero friction

@@ -59,7 +59,7 @@ __all__ = ["N_COEF", "hgo_coefficients", "hgo_step", "ObserverSensorModel", "obs
 N_COEF = 10
 
 
-@jit
+@jit(inner=True)
 def _gm(m, a, T):
     """int_0^T s^m exp(-a s) ds for m in 0, 1, 2."""
     x = a * T
@@ -112,7 +112,7 @@ def hgo_coefficients(eps, T, coef):
     coef[9] = G1[2] * gy0 + G1[3] * gy1
 
 
-@jit
+@jit(inner=True)
 def hgo_step(coef, q_hat, qd_hat, y_prev, y, phi):
     """One joint's estimate (q_hat, qd_hat) advanced over one period (module notes).
 

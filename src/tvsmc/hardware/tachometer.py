@@ -22,7 +22,7 @@ from .encoder import encoder_count
 __all__ = ["tach_edges", "tach_velocity"]
 
 
-@jit
+@jit(inner=True)
 def _edge_time(q_edge, qa, qb, ta, tb, clock):
     """Time at which the line (ta, qa) -> (tb, qb) crosses q_edge, on the timer's clock."""
     te = ta + (q_edge - qa) / (qb - qa) * (tb - ta)
@@ -62,7 +62,7 @@ def tach_edges(qa, qb, ta, tb, q_zero, delta, clock, tach, i):
     tach[0, i] = cb
 
 
-@jit
+@jit(inner=True)
 def tach_velocity(t, delta, timeout, tach, i):
     """Tachometer reading of joint i at time t (see module notes)."""
     if tach[4, i] < 2.0:

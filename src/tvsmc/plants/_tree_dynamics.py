@@ -62,7 +62,7 @@ def tree_work(n):
 # recursions that call them (_forward_pass, ...) are inlined by LLVM too (forceinline), where
 # numba's IR inlining copied each into every caller: a first UR5 simulate compiles 7 % less
 # (33.4-34.5 against 35.6-37.1 s), the loop runs as fast (87.3-88.6 against 87.8-91.5 ms).
-@jit(fastmath=_FM)
+@jit(inner=True, fastmath=_FM)
 def _motion_to_child(W, i, w0, w1, w2, v0, v1, v2):
     """Motion [w; v] of the parent's frame, expressed in frame i."""
     px, py, pz = W[i, _P], W[i, _P + 1], W[i, _P + 2]
@@ -76,7 +76,7 @@ def _motion_to_child(W, i, w0, w1, w2, v0, v1, v2):
             r00 * u0 + r10 * u1 + r20 * u2, r01 * u0 + r11 * u1 + r21 * u2, r02 * u0 + r12 * u1 + r22 * u2)
 
 
-@jit(fastmath=_FM)
+@jit(inner=True, fastmath=_FM)
 def _force_to_parent(W, i, n0, n1, n2, f0, f1, f2):
     """Force [n; f] in frame i, expressed in its parent's frame."""
     r00, r01, r02 = W[i, 0], W[i, 1], W[i, 2]
@@ -91,7 +91,7 @@ def _force_to_parent(W, i, n0, n1, n2, f0, f1, f2):
             r20 * n0 + r21 * n1 + r22 * n2 + px * g1 - py * g0, g0, g1, g2)
 
 
-@jit(fastmath=_FM)
+@jit(inner=True, fastmath=_FM)
 def _inertia_apply(pi, i, w0, w1, w2, u0, u1, u2):
     """Spatial inertia of body i (parameters ``pi[i]``) times the motion [w; u]."""
     m, hx, hy, hz = pi[i, 0], pi[i, 1], pi[i, 2], pi[i, 3]
@@ -104,7 +104,7 @@ def _inertia_apply(pi, i, w0, w1, w2, u0, u1, u2):
             m * u2 + w0 * hy - w1 * hx)
 
 
-@jit(fastmath=_FM)
+@jit(inner=True, fastmath=_FM)
 def _cross_force(w0, w1, w2, v0, v1, v2, n0, n1, n2, f0, f1, f2):
     """``[w; v] x* [n; f] = [w x n + v x f; w x f]``."""
     return (w1 * n2 - w2 * n1 + v1 * f2 - v2 * f1,
@@ -113,7 +113,7 @@ def _cross_force(w0, w1, w2, v0, v1, v2, n0, n1, n2, f0, f1, f2):
             w1 * f2 - w2 * f1, w2 * f0 - w0 * f2, w0 * f1 - w1 * f0)
 
 
-@jit(fastmath=_FM)
+@jit(inner=True, fastmath=_FM)
 def _cross_motion(w0, w1, w2, v0, v1, v2, x0, x1, x2, y0, y1, y2):
     """``[w; v] x [x; y] = [w x x; w x y + v x x]``."""
     return (w1 * x2 - w2 * x1, w2 * x0 - w0 * x2, w0 * x1 - w1 * x0,
@@ -122,7 +122,7 @@ def _cross_motion(w0, w1, w2, v0, v1, v2, x0, x1, x2, y0, y1, y2):
             w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0)
 
 
-@jit(fastmath=_FM)
+@jit(inner=True, fastmath=_FM)
 def _axis(model, i):
     """Motion subspace S_i = [a; 0] (revolute) or [0; a] (prismatic), in frame i."""
     a0, a1, a2 = model.axis[i, 0], model.axis[i, 1], model.axis[i, 2]
@@ -132,7 +132,7 @@ def _axis(model, i):
 
 
 # ---------------------------------------------------------------------- kinematics
-@jit(fastmath=_FM, _nrt=False)
+@jit(inner=True, fastmath=_FM, _nrt=False)
 def tree_placements(model, q, W):
     """Write ``(R_i, p_i)``, frame i in its parent's frame at q, into rows of W."""
     n = q.size
@@ -179,7 +179,7 @@ def tree_world_placements(model, q, W, Rw, pw):
 
 
 # ---------------------------------------------------------------------- inverse dynamics
-@jit(forceinline=True, fastmath=_FM)
+@jit(inner=True, forceinline=True, fastmath=_FM)
 def _forward_pass(model, W, qd, v, vd, use_vel, use_acc, use_grav):
     """Rows V (qd), Vr (v) and Ar (vd, Jdot(qd) v, gravity) of every body; placements done."""
     n = W.shape[0]
@@ -213,7 +213,7 @@ def _forward_pass(model, W, qd, v, vd, use_vel, use_acc, use_grav):
             W[i, _AR + k] = A[k] + s[k] * vdi + c[k]
 
 
-@jit(fastmath=_FM, _nrt=False)
+@jit(inner=True, fastmath=_FM, _nrt=False)
 def tree_rnea(model, W, q, qd, v, vd, use_vel, use_acc, use_grav, out):
     """``M(q) vd + C(q, qd) v + g(q)`` into ``out`` (modified RNEA; see the module notes).
 
@@ -224,7 +224,7 @@ def tree_rnea(model, W, q, qd, v, vd, use_vel, use_acc, use_grav, out):
     _tree_rnea_placed(model, W, qd, v, vd, use_vel, use_acc, use_grav, out)
 
 
-@jit(forceinline=True, fastmath=_FM)
+@jit(inner=True, forceinline=True, fastmath=_FM)
 def _tree_rnea_placed(model, W, qd, v, vd, use_vel, use_acc, use_grav, out):
     n = W.shape[0]
     pi = model.inertia
@@ -255,7 +255,7 @@ def _tree_rnea_placed(model, W, qd, v, vd, use_vel, use_acc, use_grav, out):
                 W[lam, _F + k] += f[k]
 
 
-@jit(forceinline=True, fastmath=_FM)
+@jit(inner=True, forceinline=True, fastmath=_FM)
 def _tree_bias_placed(model, W, qd, out):
     """``C(q, qd) qd + g(q)`` by the classical RNEA (v = qd, vd = 0: ``f = I a + V x* I V``)."""
     n = W.shape[0]
@@ -300,7 +300,7 @@ def _tree_bias_placed(model, W, qd, out):
 
 
 # ---------------------------------------------------------------------- mass matrix, forward dynamics
-@jit(forceinline=True, fastmath=_FM)
+@jit(inner=True, forceinline=True, fastmath=_FM)
 def _inertia_to_parent(W, i, src, dst):
     """Add body-i parameters ``src`` (10,), expressed in frame i, to ``dst`` (10,) in the parent frame.
 
@@ -340,7 +340,7 @@ def _inertia_to_parent(W, i, src, dst):
     dst[9] += t20 * R[6] + t21 * R[7] + t22 * R[8] + m * (pp - p2 * p2) + ph - 2.0 * p2 * hr2
 
 
-@jit(forceinline=True, fastmath=_FM)
+@jit(inner=True, forceinline=True, fastmath=_FM)
 def _tree_crba_placed(model, W, M):
     """Composite-rigid-body algorithm (Featherstone 2008, sec. 6.2); placements done."""
     n = W.shape[0]
@@ -374,14 +374,14 @@ def _tree_crba_placed(model, W, M):
             M[j, i] = acc
 
 
-@jit(fastmath=_FM, _nrt=False)
+@jit(inner=True, fastmath=_FM, _nrt=False)
 def tree_crba(model, W, q, M):
     """Mass matrix M(q) into ``M`` (n, n)."""
     tree_placements(model, q, W)
     _tree_crba_placed(model, W, M)
 
 
-@jit(fastmath=_FM, _nrt=False)
+@jit(inner=True, fastmath=_FM, _nrt=False)
 def tree_accel(model, W, q, qd, tau, out):
     """Forward dynamics ``q'' = M^-1 (tau - C q' - g)``: CRBA, RNEA bias and Cholesky.
 
@@ -421,7 +421,7 @@ def tree_accel(model, W, q, qd, tau, out):
 
 
 # ---------------------------------------------------------------------- regressor
-@jit(fastmath=_FM)
+@jit(inner=True, fastmath=_FM)
 def _project(t0, t1, t2, t3, t4, t5, w0, w1, w2, u0, u1, u2):
     """``t . (I W)`` as a linear form in the 10 parameters (a 10-tuple of coefficients).
 
@@ -434,7 +434,7 @@ def _project(t0, t1, t2, t3, t4, t5, w0, w1, w2, u0, u1, u2):
             t0 * w0, t0 * w1 + t1 * w0, t1 * w1, t0 * w2 + t2 * w0, t1 * w2 + t2 * w1, t2 * w2)
 
 
-@jit(forceinline=True, fastmath=_FM)
+@jit(inner=True, forceinline=True, fastmath=_FM)
 def _ancestor_axes(model, W, n):
     """Ancestor axes S_j of every body i expressed in frame i, into ``W[i, _J + 6 j:_J + 6 j + 6]``."""
     for i in range(n):
@@ -451,7 +451,7 @@ def _ancestor_axes(model, W, n):
             j = model.parent[j]
 
 
-@jit(forceinline=True, fastmath=_FM)
+@jit(inner=True, forceinline=True, fastmath=_FM)
 def _body_regressor(model, W, i, Y, col):
     """Body i's ten columns of the regressor: ``Y[j, col + k] = H[j, 10 i + k]`` for j = i and its ancestors.
 
@@ -480,7 +480,7 @@ def _body_regressor(model, W, i, Y, col):
         j = model.parent[j]
 
 
-@jit(fastmath=_FM, _nrt=False)
+@jit(inner=True, fastmath=_FM, _nrt=False)
 def tree_regressor(model, W, q, qd, v, vd, H):
     """Slotine-Li regressor into ``H`` (n, 10 n + 10): ``H @ model.p = M vd + C(q, qd) v + g``.
 
@@ -509,7 +509,7 @@ def tree_regressor(model, W, q, qd, v, vd, H):
             H[j, 10 * n + c] = acc
 
 
-@jit(fastmath=_FM, _nrt=False)
+@jit(inner=True, fastmath=_FM, _nrt=False)
 def tree_regressor_terms(model, W, q, qd, v, vd, cols, Y, est, HB):
     """What a robust law needs of (4) without forming H: ``est = H p`` and the columns ``cols`` of H.
 

@@ -358,14 +358,14 @@ def _planar_angles(q) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- kernels
-@jit
+@jit(inner=True)
 def _thetas_from(p, l1, l2):
     """Payload-inclusive ``(theta1, theta2, theta3, theta4)`` from p = [J1, J2, mr2, mr1, m_p]."""
     mp = p[4]
     return p[0] + mp * l1 * l1, p[1] + mp * l2 * l2, p[2] + mp * l2, p[3] + mp * l1
 
 
-@jit
+@jit(inner=True)
 def two_link_mass(q, p, consts, M):
     """Write the mass matrix M(q) into ``M``, shape (2, 2).
 
@@ -388,7 +388,7 @@ def two_link_mass(q, p, consts, M):
     M[1, 1] = th2
 
 
-@jit
+@jit(inner=True)
 def _bias(q, qd, v, th3, th4, l1, g):
     """``C(q, qd) v + g(q)`` as two scalars."""
     h = th3 * l1
@@ -420,7 +420,7 @@ def two_link_inverse_dynamics(q, qd, v, vd, p, consts, out):
     out[1] = (th2 + hc) * vd[0] + th2 * vd[1] + b2
 
 
-@jit
+@jit(inner=True)
 def two_link_accel(q, qd, tau, p, consts, out):
     """Write the forward dynamics ``q'' = M^-1 (tau - C qd - g)`` into ``out``, shape (2,).
 
@@ -444,7 +444,7 @@ def two_link_accel(q, qd, tau, p, consts, out):
     out[1] = (m11 * r2 - m12 * r1) / det
 
 
-@jit
+@jit(inner=True)
 def two_link_regressor(q, qd, v, vd, consts, H):
     """Write the regressor H(q, qd, v, vd) into ``H``, shape (2, 5), columns as p.
 

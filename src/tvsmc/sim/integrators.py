@@ -84,7 +84,7 @@ def _deriv(pm, pd, dm, q, qd, u, ext, tau, out_qdd):
     plant_accel(pm, pd, q, qd, tau, out_qdd)
 
 
-@jit(forceinline=True)   # LLVM inlines the step into the loop: a call took ~74 words of arguments every period
+@jit(inner=True, forceinline=True)   # LLVM inlines the step into the loop: a call took ~74 words of arguments every period
 def rk4_step(pm, pd, dm, q, qd, u, ext, h, w):
     """One RK4 step of size h, in place on (q, qd); ``w`` is a (10, n) work array."""
     n = q.size
@@ -109,7 +109,7 @@ def rk4_step(pm, pd, dm, q, qd, u, ext, h, w):
         qd[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
 
 
-@jit
+@jit(inner=True)
 def semi_implicit_euler_step(pm, pd, dm, q, qd, u, ext, h, w):
     """One semi-implicit (symplectic) Euler step of size h, in place on (q, qd)."""
     n = q.size
