@@ -15,9 +15,16 @@ compiled yet), on an otherwise idle machine:
     (``--warm-workers 1``) and with the default warm-up of the file's combinations
     (:func:`tvsmc.warm.warm_experiments`); metrics byte-identical again (no target of its own).
 
+(e) with ``--against SRC`` (another source tree's ``src``, e.g. an earlier commit unpacked by
+    ``git archive``): (a) and (b) for this tree and that one *at the same time*, one process per
+    core, each with its own empty cache, ``--pairs`` times; prints each pair and the ratio
+    this / that. On a shared machine whose speed drifts by tens of percent from one minute to the
+    next, two runs side by side see the same drift, so their ratio is the figure to trust.
+
 Run from the repository root (the ``urdf`` extra for (b) and (c))::
 
     PYTHONPATH=src python benchmarks/bench_first_run.py [--skip-reproduce] [--skip-file | --only-file]
+    PYTHONPATH=src python benchmarks/bench_first_run.py --against /tmp/base/src [--pairs 4]
 """
 
 from __future__ import annotations
@@ -63,6 +70,22 @@ def first_simulate(scenario: str, case: int) -> tuple[float, float]:
         return wall, float(p.stdout.split()[1])
 
 
+def paired_first_simulate(scenario: str, case: int, other_src: str, pairs: int) -> list[tuple[float, float]]:
+    """(this tree's, the other tree's) first ``simulate`` seconds, both processes started together."""
+    out = []
+    for _ in range(pairs):
+        with tempfile.TemporaryDirectory() as c1, tempfile.TemporaryDirectory() as c2:
+            envs = [_env(c1), dict(_env(c2), PYTHONPATH=os.pathsep.join([other_src] + _env(c2)["PYTHONPATH"].split(os.pathsep)[1:]))]
+            procs = [subprocess.Popen([sys.executable, "-c", FIRST, scenario, str(case)], env=env, stdout=subprocess.PIPE,
+                                      stderr=subprocess.PIPE, text=True) for env in envs]
+            res = [p.communicate(timeout=1800) for p in procs]
+            for p, (_, err) in zip(procs, res):
+                if p.returncode != 0:
+                    raise RuntimeError(err)
+            out.append(tuple(float(o.split()[1]) for o, _ in res))
+    return out
+
+
 def _timed_command(args: list[str], warm_workers: int | None, result: Path) -> float:
     """Wall seconds of ``python -m tvsmc.cli ARGS`` from an empty cache; ``result`` must exist after it
     (exit status 0 or 1: the claims)."""
@@ -99,9 +122,19 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-reproduce", action="store_true", help="leave out (c), the longest")
     ap.add_argument("--only-file", action="store_true", help="(d) alone")
     ap.add_argument("--skip-file", action="store_true", help="leave out (d)")
+    ap.add_argument("--against", metavar="SRC", help="(e) alone: side by side with the source tree SRC")
+    ap.add_argument("--pairs", type=int, default=4, help="pairs of (e) per arm (default 4)")
     args = ap.parse_args(argv)
     print(f"first runs from an empty numba cache: cpus {os.cpu_count()}, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    if args.against:
+        for name, scenario, case in (("two-link simulate", "step", 1), ("UR5 simulate", "ur5", 0)):
+            pairs = paired_first_simulate(scenario, case, args.against, args.pairs)
+            for mine, theirs in pairs:
+                print(f"{name:<22} this tree {mine:6.2f} s, {args.against}: {theirs:6.2f} s, ratio {mine / theirs:.3f}")
+            r = sorted(m / t for m, t in pairs)
+            print(f"{name:<22} ratio this / that: median {r[len(r) // 2]:.3f}, range {r[0]:.3f}-{r[-1]:.3f}")
+        return 0
     rows = []
     if not args.only_file:
         wall, sim = first_simulate("step", 1)
