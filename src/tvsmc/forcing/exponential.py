@@ -6,7 +6,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from .._jit import jit
 from .base import ForcingFunction, broadcast_eval
@@ -14,7 +13,7 @@ from .base import ForcingFunction, broadcast_eval
 __all__ = ["ExponentialForcing", "rea_state"]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@jit(inner=True)
 def rea_state(t, c, e0, de0):
     """(f, f', e, e', e'') of REA-GSMC at time t >= 0 for one joint, (7), (8).
 

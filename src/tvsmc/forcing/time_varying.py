@@ -26,7 +26,7 @@ from .base import ForcingFunction, broadcast_eval
 __all__ = ["TimeVaryingForcing", "tv_alpha", "tv_state"]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@jit(inner=True)
 def tv_alpha(c, e0, de0, tn, tf):
     """alpha of (14): the amplitude that makes e(tf) = 0.
 

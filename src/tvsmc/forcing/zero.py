@@ -9,17 +9,15 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from .._jit import jit
-
 from .._validation import fmt
 from .base import ForcingFunction, broadcast_eval
 
 __all__ = ["ZeroForcing", "zero_state"]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@jit(inner=True)
 def zero_state(t, c, e0, de0):
     """(f, f', e, e', e'') of unforced GSMC (f = 0) on the sliding surface e' = -c e.
 
