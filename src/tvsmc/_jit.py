@@ -17,7 +17,9 @@ wrapper, which compiled callers never use. The package's functions get no C wrap
 is passed as a first-class function); a kernel only compiled code calls is marked
 ``@jit(inner=True)`` and gets no Python wrapper either. A call of such a kernel from Python
 (a test, a notebook) goes to a twin compiled with its wrapper on first use, cached in files of
-its own, so it works as before.
+its own, so it works as before. A first ``simulate`` from an empty cache, run side by side with
+the tree before (``benchmarks/bench_first_run.py --against``): two-link a median 0.86x the time
+(8 pairs), UR5 0.86x (7 pairs); the loop's machine code is the same instructions.
 
 Nothing here changes numba's global state: the locator applies only to functions decorated
 with :func:`jit`.
@@ -46,7 +48,8 @@ __all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "overload_inlin
 #: on which caller compiled it first. ``@jit(forceinline=True)`` marks a function itself only.
 JIT_OPTIONS = {"nogil": True, "error_model": "numpy", "forceinline": False, "no_cfunc_wrapper": True}
 #: The ``jit_options`` of a component implementation that is called, not inlined
-#: (``@overload(f, jit_options=OVERLOAD_OPTIONS)``).
+#: (``@overload(f, jit_options=OVERLOAD_OPTIONS)``): only compiled code can call it, so it has
+#: no wrappers.
 OVERLOAD_OPTIONS = {"error_model": "numpy", "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 #: Keyword arguments of ``numba.extending.overload`` for component implementations written as raw
 #: templates (``@overload(plant_accel, **OVERLOAD)``); the registry's own go through
@@ -309,13 +312,19 @@ class _InnerDispatcher(numba.core.registry.CPUDispatcher):
     A call from Python goes to a twin of the same function, compiled (and cached) with its
     wrapper on first use, so such a call still works (tests call the kernels directly)."""
 
+    _twin = None
+
     def __call__(self, *args, **kws):
-        twin = self.__dict__.get("_twin")
-        if twin is None:
-            twin = numba.njit(**{**self._tvsmc_options, "no_cpython_wrapper": False, "cache": False})(self.py_func)
-            twin._cache = _TwinCache(twin.py_func)
-            self._twin = twin
-        return twin(*args, **kws)
+        if self._twin is None:
+            self._twin = _dispatcher(self.py_func, self._tvsmc_options, _TwinCache)
+        return self._twin(*args, **kws)
+
+
+def _dispatcher(f, options: dict, cache_class=_PackageCache):
+    """``numba.njit(**options)(f)`` with its disk cache keyed to the package (``cache_class``)."""
+    disp = numba.njit(**{**options, "cache": False})(f)
+    disp._cache = cache_class(disp.py_func)  # what Dispatcher.enable_caching does, with our locator
+    return disp
 
 
 def jit(fn=None, *, inner=False, **options):
@@ -327,8 +336,7 @@ def jit(fn=None, *, inner=False, **options):
     """
     def wrap(f):
         opts = {**JIT_OPTIONS, **options}
-        disp = numba.njit(**{**opts, **({"no_cpython_wrapper": True} if inner else {}), "cache": False})(f)
-        disp._cache = _PackageCache(disp.py_func)  # what Dispatcher.enable_caching does, with our locator
+        disp = _dispatcher(f, {**opts, **({"no_cpython_wrapper": True} if inner else {})})
         if inner:
             disp.__class__ = _InnerDispatcher
             disp._tvsmc_options = opts
