@@ -53,8 +53,8 @@ print(f"{t2 - t0:.3f} {t2 - t1:.3f}")
 """
 
 
-def _env(cache: str) -> dict:
-    path = os.pathsep.join([str(SRC)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else []))
+def _env(cache: str, src: str = str(SRC)) -> dict:
+    path = os.pathsep.join([src] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else []))
     return dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=path)
 
 
@@ -75,7 +75,7 @@ def paired_first_simulate(scenario: str, case: int, other_src: str, pairs: int) 
     out = []
     for _ in range(pairs):
         with tempfile.TemporaryDirectory() as c1, tempfile.TemporaryDirectory() as c2:
-            envs = [_env(c1), dict(_env(c2), PYTHONPATH=os.pathsep.join([other_src] + _env(c2)["PYTHONPATH"].split(os.pathsep)[1:]))]
+            envs = [_env(c1), _env(c2, other_src)]
             procs = [subprocess.Popen([sys.executable, "-c", FIRST, scenario, str(case)], env=env, stdout=subprocess.PIPE,
                                       stderr=subprocess.PIPE, text=True) for env in envs]
             res = [p.communicate(timeout=1800) for p in procs]
