@@ -90,13 +90,13 @@ CHILD = """
 import dataclasses, sys
 import tvsmc
 from tvsmc.codegen import CController
-from tvsmc.sim.kernel import run_closed_loop
+from tvsmc.sim.kernel import COMPILED
 sys.path.insert(0, sys.argv[2])
 from test_codegen_loop import _experiment
 ex = _experiment("step", "time_varying")
 res = tvsmc.simulate(dataclasses.replace(ex, controller=CController(sys.argv[1])))
-hits = sum(n for sig, n in run_closed_loop.stats.cache_hits.items() if "CModel" in str(sig))
-misses = sum(run_closed_loop.stats.cache_misses.values())
+hits = sum(n for sig, n in COMPILED["periods"].stats.cache_hits.items() if "CModel" in str(sig))
+misses = sum(sum(f.stats.cache_misses.values()) for f in COMPILED.values())
 print(res.ok, hits, misses)
 """
 

@@ -76,16 +76,17 @@ def test_second_process_loads_the_closed_loop_from_the_cache():
     code = """
     import json, math, numpy as np
     from tvsmc import Experiment, SimulationConfig, SlidingModeController, StepReference, TwoLinkArm, simulate
-    from tvsmc.sim.kernel import run_closed_loop
+    from tvsmc.sim.kernel import COMPILED
     ctl = SlidingModeController(TwoLinkArm(payload=0.2), "time_varying", tf=0.8, tn=0.4)
     res = simulate(Experiment(TwoLinkArm(payload=0.3), ctl, StepReference([-math.pi / 2 + 1, 1.0]),
                               config=SimulationConfig(T=0.01)))
-    st = run_closed_loop.stats
-    print(json.dumps({"ok": bool(res.ok), "hits": sum(st.cache_hits.values()), "misses": sum(st.cache_misses.values())}))
+    sts = [f.stats for f in COMPILED.values()]
+    print(json.dumps({"ok": bool(res.ok), "hits": [sum(st.cache_hits.values()) for st in sts],
+                      "misses": sum(sum(st.cache_misses.values()) for st in sts)}))
     """
     _run(code, SRC.parent)                  # compiles if this source tree has no cache yet
     second = _run(code, SRC.parent)
-    assert second["ok"] and second["hits"] >= 1 and second["misses"] == 0
+    assert second["ok"] and min(second["hits"]) >= 1 and second["misses"] == 0
 
 
 def _step_experiment(hardware, T=0.05, **ctl):

@@ -226,7 +226,7 @@ def test_read_only_samples_run_the_compiled_loop_there_is():
     numba types a read-only array apart, so passing them on would compile the whole loop again
     (seconds) for the same numbers; the run must also be the same, bit for bit.
     """
-    from tvsmc.sim.kernel import run_closed_loop
+    from tvsmc.sim.kernel import COMPILED
 
     def ext(t):
         a = np.outer(np.sin(40.0 * t), [0.01, -0.02])
@@ -235,10 +235,10 @@ def test_read_only_samples_run_the_compiled_loop_there_is():
 
     plain = dataclasses.replace(step_experiment(T=0.02), external_torque=lambda t: np.array(ext(t)))
     ref = simulate(plain)
-    count = len(run_closed_loop.overloads)
+    count = [len(f.overloads) for f in COMPILED.values()]
     ro = dataclasses.replace(plain, reference=_ReadOnlyStep(tuple(TARGET)), external_torque=ext)
     got = simulate(ro)
-    assert len(run_closed_loop.overloads) == count
+    assert [len(f.overloads) for f in COMPILED.values()] == count
     np.testing.assert_array_equal(got.q, ref.q)
     np.testing.assert_array_equal(got.u, ref.u)
 

@@ -3,7 +3,7 @@
 Checked in fresh interpreters with an empty ``NUMBA_CACHE_DIR``: warm a user's two experiments
 (one with a plug-in law) on two processes and the ``step`` scenario, then a new process runs the
 scenario's full 1 s case and the plug-in's, and numba's own counters of the loop
-(``run_closed_loop.stats``) show cache hits and no miss; a second ``warm`` returns at once (its
+(``kernel.COMPILED``'s ``.stats``) show cache hits and no miss; a second ``warm`` returns at once (its
 stamp); a name that is not a built-in is a one-line error with exit status 2. ``tvsmc simulate``
 and ``tvsmc compare`` warm a file's combinations first when there are two or more
 (:func:`tvsmc.cli.common.warm_cases`).
@@ -81,13 +81,14 @@ def test_warm_then_a_new_process_compiles_nothing(tmp_path):
         "import scaled_pd\n"
         "from tvsmc import scenarios, simulate\n"
         "from tvsmc.experiment_config import parse_scenario\n"
-        "from tvsmc.sim.kernel import run_closed_loop\n"
+        "from tvsmc.sim.kernel import COMPILED\n"
         "res = simulate(scenarios.load('step').cases[1].experiment)\n"
         "mine = parse_scenario({'name': 'm', 'simulation': {'T': 0.02}, 'metrics': {'T': 0.02},\n"
         "                       'controller': {'type': 'scaled_pd'}, 'cases': [{'label': 'mine'}]}).cases[0].experiment\n"
         "res2 = simulate(mine)\n"
-        "s = run_closed_loop.stats\n"
-        "print(json.dumps([str(res.status), str(res2.status), sum(s.cache_hits.values()), sum(s.cache_misses.values()),"
+        "s = COMPILED['periods'].stats\n"
+        "m = sum(sum(f.stats.cache_misses.values()) for f in COMPILED.values())\n"
+        "print(json.dumps([str(res.status), str(res2.status), sum(s.cache_hits.values()), m,"
         " res.t.size]))",
         tmp_path / "cache", env)
     status, status2, hits, misses, size = json.loads(stats)

@@ -16,7 +16,7 @@ Each control period k (t_k = k Ts):
 The loop knows the roles only: plant, controller, sensor, delay, actuator, disturbance, integrator are
 compiled models whose implementations are chosen by type (numba ``@overload``), so the cache
 holds one machine-code loop per combination of component types and survives across
-processes. Everything here is nopython and nogil: a batch runs members on several threads.
+processes. Its compiled parts are nopython and nogil: a batch runs members on several threads.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from ..hardware.base import actuator_apply, delay_make_data, delay_push, sensor_
 from ..plants.base import plant_make_data
 from .integrators import integrator_step
 
-__all__ = ["run_closed_loop", "Status"]
+__all__ = ["run_closed_loop", "Status", "COMPILED"]
 
 
 class Status(enum.StrEnum):
@@ -50,7 +50,6 @@ class Status(enum.StrEnum):
         return (cls.OK, cls.NONFINITE_TORQUE, cls.STATE_BOUND, cls.NONFINITE_STATE)[code]
 
 
-@jit
 def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, plant, ctrl, sensor, delay, actuator,
                     disturbance, integrator, state_bound, record_every, rec_t, rec_q, rec_qd, rec_qm, rec_qdm, rec_ucmd, rec_u,
                     rec_diag):
@@ -61,25 +60,33 @@ def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, plan
     Returns (status, failed_step, n_recorded): status a :class:`Status` code; failed_step the
     period index or -1; n_recorded the number of rows written (all finite).
 
-    This function allocates every array of the run (the components' data through their
-    ``*_make_data``), then runs :func:`_periods`, which allocates nothing.
+    Two compiled calls (:data:`COMPILED`): :func:`_loop_data` allocates every array of the run
+    (the components' data through their ``*_make_data``), then :func:`_periods`, which allocates
+    nothing, runs the periods. Both are called from here, not the second from the first: a
+    compiled caller links its callee's code into its own and optimises and compiles all of it
+    again. Called from Python, the loop is compiled once: a first ``simulate`` from an empty
+    cache takes 0.91-0.93x the time on the two-link arm and about 0.94-0.96x on the UR5 (medians
+    of pairs run side by side, ``benchmarks/bench_first_run.py --against``), for about 30 us more
+    per run (the arrays pass through Python once). This function holds them for the call.
     """
-    n = q0.size
-    q = q0.copy()
-    qd = qd0.copy()
-    work = np.empty((17, n))
-    diag = np.empty((rec_diag.shape[1], n))
-    pdata = plant_make_data(plant)
-    cdata = ctrl_make_data(ctrl, n)
-    state = np.empty(ctrl_state_size(ctrl, n))
-    sdata = sensor_make_data(sensor, q0)
-    ddata = delay_make_data(delay, n)
+    q, qd, work, diag, pdata, cdata, state, sdata, ddata = _loop_data(q0, qd0, rec_diag.shape[1], plant, ctrl, sensor,
+                                                                      delay)
     return _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pdata, ctrl, cdata, state,
                     sensor, sdata, delay, ddata, actuator, disturbance, integrator, state_bound, record_every, work, diag, rec_t,
                     rec_q, rec_qd, rec_qm, rec_qdm, rec_ucmd, rec_u, rec_diag)
 
 
-@jit(_nrt=False, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+@jit
+def _loop_data(q0, qd0, n_diag, plant, ctrl, sensor, delay):
+    """Every array :func:`_periods` works in: (q, qd, work, diag, the plant's, the law's, its state, the
+    sensor's and the delay's data)."""
+    n = q0.size
+    return (q0.copy(), qd0.copy(), np.empty((17, n)), np.empty((n_diag, n)), plant_make_data(plant),
+            ctrl_make_data(ctrl, n), np.empty(ctrl_state_size(ctrl, n)), sensor_make_data(sensor, q0),
+            delay_make_data(delay, n))
+
+
+@jit(_nrt=False)
 def _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pdata, ctrl, cdata, state, sensor,
              sdata, delay, ddata, actuator, disturbance, integrator, state_bound, record_every, work, diag, rec_t, rec_q, rec_qd,
              rec_qm, rec_qdm, rec_ucmd, rec_u, rec_diag):
@@ -88,8 +95,7 @@ def _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pd
     Compiled without reference counting (``_nrt=False``): the arrays belong to
     :func:`run_closed_loop`, which outlives this call, so the reads of the components' array
     fields in the loop cost nothing; and nothing here may allocate, which the compiler
-    enforces. No Python or C wrapper: only :func:`run_closed_loop` calls it (a first
-    ``simulate`` compiles 0.6 s less).
+    enforces.
     """
     n = q.size
     N = ref_q.shape[0]
@@ -140,3 +146,9 @@ def _periods(Ts, substeps, q0, q, qd, ref_q, ref_qd, ref_qdd, ext_tau, plant, pd
             ta = t + j * h
             sensor_substep(sensor, sdata, q_prev_sub, q, ta, ta + h)
     return 0, -1, r
+
+
+#: The compiled functions of :func:`run_closed_loop` (numba dispatchers), one machine-code entry
+#: each per combination of component types: their statistics (``.stats``, ``.overloads``) say what a
+#: process compiled and what it loaded from the disk cache. ``"periods"`` is the loop itself.
+COMPILED = {"data": _loop_data, "periods": _periods}

@@ -82,14 +82,16 @@ def run_one(doc: dict, source: str, case: str, overrides: dict, n_joints: int, d
 
 
 def jit_stats() -> dict | None:
-    """Compile statistics of the closed-loop kernel in this process (numba ``Dispatcher.stats``):
-    ``cache_hits`` (signatures loaded from the disk cache) and ``cache_misses`` (compiled)."""
+    """Compile statistics of the closed loop in this process (numba ``Dispatcher.stats`` of
+    :data:`tvsmc.sim.kernel.COMPILED`): ``cache_hits``, the loops (one per combination of component
+    types) loaded from the disk cache; ``cache_misses``, the signatures of any of its compiled parts
+    compiled here."""
     try:
         from ..sim import kernel
 
-        st = kernel.run_closed_loop.stats
-        return {"pid": os.getpid(), "cache_hits": int(sum(st.cache_hits.values())),
-                "cache_misses": int(sum(st.cache_misses.values()))}
+        loop = kernel.COMPILED["periods"].stats
+        return {"pid": os.getpid(), "cache_hits": int(sum(loop.cache_hits.values())),
+                "cache_misses": int(sum(sum(f.stats.cache_misses.values()) for f in kernel.COMPILED.values()))}
     except Exception:  # pragma: no cover - the kernel may be renamed by a refactor
         return None
 
