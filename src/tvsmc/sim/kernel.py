@@ -65,9 +65,9 @@ def run_closed_loop(Ts, substeps, q0, qd0, ref_q, ref_qd, ref_qdd, ext_tau, plan
     nothing, runs the periods. Both are called from here, not the second from the first: a
     compiled caller links its callee's code into its own and optimises and compiles all of it
     again. Called from Python, the loop is compiled once: a first ``simulate`` from an empty
-    cache takes 0.91-0.93x the time on the two-link arm and about 0.94-0.96x on the UR5 (medians
-    of pairs run side by side, ``benchmarks/bench_first_run.py --against``), for about 30 us more
-    per run (the arrays pass through Python once). This function holds them for the call.
+    cache takes a median 0.91x the time on the two-link arm and 0.94x on the UR5 (14 pairs each,
+    run side by side: ``benchmarks/bench_first_run.py --against``), for about 30 us more per run
+    (the arrays pass through Python once). This function holds them for the call.
     """
     q, qd, work, diag, pdata, cdata, state, sdata, ddata = _loop_data(q0, qd0, rec_diag.shape[1], plant, ctrl, sensor,
                                                                       delay)
