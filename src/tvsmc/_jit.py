@@ -21,8 +21,13 @@ its own, so it works as before. A first ``simulate`` from an empty cache, run si
 the tree before (``benchmarks/bench_first_run.py --against``): two-link a median 0.86x the time
 (8 pairs), UR5 0.86x (7 pairs); the loop's machine code is the same instructions.
 
-Nothing here changes numba's global state: the locator applies only to functions decorated
-with :func:`jit`.
+Compiler flags: numba compares the flags of the compile in progress at every lookup of an
+overload implementation, building a dict of all of its options each time; the package's
+functions compile with flags that read their values once (:class:`_Flags`), which takes 0.9 s
+of numba's 2.1 s of lookups out of a first two-link ``simulate``.
+
+Nothing here changes numba's global state: the locator and the flags apply only to functions
+decorated with :func:`jit`.
 """
 
 from __future__ import annotations
@@ -38,6 +43,9 @@ from numba.core import types
 import pickle
 
 from numba.core.caching import CompileResultCacheImpl, FunctionCache, IndexDataCacheFile, _CacheLocator
+from numba.core.compiler import Flags
+from numba.core.dispatcher import _FunctionCompiler
+from numba.core.targetconfig import TargetConfig
 
 __all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "overload_inline", "is_model", "package_stamp",
            "note_plugin", "plugin_sources"]
@@ -320,10 +328,68 @@ class _InnerDispatcher(numba.core.registry.CPUDispatcher):
         return self._twin(*args, **kws)
 
 
+class _Flags(Flags):
+    """numba's compiler flags, with their values read once instead of at every comparison.
+
+    numba keys its cache of overload implementations by the flags of the compile in progress
+    (``_OverloadFunctionTemplate._get_impl``); each lookup hashes them and compares them with the
+    key's, and each of those builds a dict of all of numba's options by property access. A
+    first two-link ``simulate`` looks up 14,704 times and built that dict 55,862 times (715
+    with these flags, the rest in numba's own compiles); the lookups took 2.14 s of it, 1.23 s
+    with these flags (a first UR5 run: 27,637 lookups, 3.40 -> 1.48 s). The same options, the
+    same values, the same equality and hash as :class:`numba.core.compiler.Flags` (which they
+    compare equal to); any change of a value drops the memo. numba's own class is untouched:
+    only the package's dispatchers compile with these (:class:`_Compiler`).
+    """
+
+    __slots__ = ("_memo",)
+    _HASH = hash(tuple(sorted(Flags.options)))   # Flags.__hash__: the sorted option names
+
+    def __setattr__(self, name, value):
+        object.__setattr__(self, "_memo", None)
+        super().__setattr__(name, value)
+
+    def __delattr__(self, name):
+        object.__setattr__(self, "_memo", None)
+        super().__delattr__(name)
+
+    def discard(self, name):
+        object.__setattr__(self, "_memo", None)
+        super().discard(name)
+
+    def _values_memo(self) -> dict:
+        memo = getattr(self, "_memo", None)
+        if memo is None:
+            memo = {k: getattr(self, k) for k in self.options}
+            object.__setattr__(self, "_memo", memo)
+        return memo
+
+    def values(self):
+        return dict(self._values_memo())
+
+    def __eq__(self, other):
+        if isinstance(other, _Flags):
+            return self._values_memo() == other._values_memo()
+        if isinstance(other, TargetConfig):
+            return self._values_memo() == other.values()
+        return NotImplemented
+
+    def __hash__(self):
+        return self._HASH
+
+
+class _Compiler(_FunctionCompiler):
+    """numba's function compiler, compiling with :class:`_Flags` (through its hook for the flags)."""
+
+    def _customize_flags(self, flags):
+        return _Flags(super()._customize_flags(flags))
+
+
 def _dispatcher(f, options: dict, cache_class=_PackageCache):
     """``numba.njit(**options)(f)`` with its disk cache keyed to the package (``cache_class``)."""
     disp = numba.njit(**{**options, "cache": False})(f)
     disp._cache = cache_class(disp.py_func)  # what Dispatcher.enable_caching does, with our locator
+    disp._compiler.__class__ = _Compiler
     return disp
 
 
