@@ -20,11 +20,17 @@ compiled yet), on an otherwise idle machine:
     core, each with its own empty cache, ``--pairs`` times; prints each pair and the ratio
     this / that. On a shared machine whose speed drifts by tens of percent from one minute to the
     next, two runs side by side see the same drift, so their ratio is the figure to trust.
+(f) with ``--lookups`` (and ``--against SRC`` for a second column): in a first ``simulate`` of
+    each arm, numba's lookups of overload implementations (``_OverloadFunctionTemplate._get_impl``,
+    timed by a wrapper in the child process), their total time, and how often a ``Flags.values()``
+    dict was built for them (numba's class; the package's ``_Flags`` keeps its own, counted apart).
+    Counts are exact; the times move with the machine like everything else.
 
 Run from the repository root (the ``urdf`` extra for (b) and (c))::
 
     PYTHONPATH=src python benchmarks/bench_first_run.py [--skip-reproduce] [--skip-file | --only-file]
     PYTHONPATH=src python benchmarks/bench_first_run.py --against /tmp/base/src [--pairs 4]
+    PYTHONPATH=src python benchmarks/bench_first_run.py --lookups [--against /tmp/base/src]
 """
 
 from __future__ import annotations
@@ -51,6 +57,59 @@ t2 = time.perf_counter()
 assert res.ok, res.status
 print(f"{t2 - t0:.3f} {t2 - t1:.3f}")
 """
+
+
+LOOKUPS = """
+import sys, time
+from numba.core import targetconfig
+from numba.core.typing import templates
+count, spent, built = [0], [0.0], {}
+get_impl, values = templates._OverloadFunctionTemplate._get_impl, targetconfig.TargetConfig.values
+
+def timed_get_impl(self, args, kws):
+    t0 = time.perf_counter()
+    try:
+        return get_impl(self, args, kws)
+    finally:
+        spent[0] += time.perf_counter() - t0
+        count[0] += 1
+
+def counted_values(self):
+    built[type(self).__name__] = built.get(type(self).__name__, 0) + 1
+    return values(self)
+
+templates._OverloadFunctionTemplate._get_impl = timed_get_impl
+targetconfig.TargetConfig.values = counted_values
+from tvsmc import scenarios, simulate
+try:
+    from tvsmc._jit import _Flags
+    memo = _Flags._values_memo
+
+    def counted_memo(self):
+        if getattr(self, "_memo", None) is None:
+            built["_Flags"] = built.get("_Flags", 0) + 1
+        return memo(self)
+
+    _Flags._values_memo = counted_memo
+except ImportError:  # a tree without it
+    pass
+ex = scenarios.load(sys.argv[1]).cases[int(sys.argv[2])].experiment
+t0 = time.perf_counter()
+assert simulate(ex).ok
+print(count[0], f"{spent[0]:.3f}", f"{time.perf_counter() - t0:.3f}", *(f"{k}={v}" for k, v in sorted(built.items())))
+"""
+
+
+def lookups(scenario: str, case: int, src: str) -> str:
+    """(f): numba's overload lookups in a first ``simulate`` from an empty cache, for the tree ``src``."""
+    with tempfile.TemporaryDirectory() as cache:
+        p = subprocess.run([sys.executable, "-c", LOOKUPS, scenario, str(case)], env=_env(cache, src),
+                           capture_output=True, text=True, timeout=1800)
+    if p.returncode != 0:
+        raise RuntimeError(p.stderr)
+    n, spent, sim, *built = p.stdout.split()
+    return f"{int(n):,} lookups in {float(spent):.2f} s (simulate {float(sim):.1f} s); values() dicts built: " \
+        f"{', '.join(built) or 'none'}"
 
 
 def _env(cache: str, src: str = str(SRC)) -> dict:
@@ -124,9 +183,16 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-file", action="store_true", help="leave out (d)")
     ap.add_argument("--against", metavar="SRC", help="(e) alone: side by side with the source tree SRC")
     ap.add_argument("--pairs", type=int, default=4, help="pairs of (e) per arm (default 4)")
+    ap.add_argument("--lookups", action="store_true", help="(f) alone: numba's overload lookups (with --against: "
+                    "that tree too)")
     args = ap.parse_args(argv)
     print(f"first runs from an empty numba cache: cpus {os.cpu_count()}, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    if args.lookups:
+        for name, scenario, case in (("two-link simulate", "step", 1), ("UR5 simulate", "ur5", 0)):
+            for label, src in (("this tree", str(SRC)), *((args.against, args.against) for _ in [0] if args.against)):
+                print(f"{name:<22} {label}: {lookups(scenario, case, src)}")
+        return 0
     if args.against:
         for name, scenario, case in (("two-link simulate", "step", 1), ("UR5 simulate", "ur5", 0)):
             pairs = paired_first_simulate(scenario, case, args.against, args.pairs)

@@ -23,8 +23,8 @@ the tree before (``benchmarks/bench_first_run.py --against``): two-link a median
 
 Compiler flags: numba compares the flags of the compile in progress at every lookup of an
 overload implementation, building a dict of all of its options each time; the package's
-functions compile with flags that read their values once (:class:`_Flags`), which takes 0.9 s
-of numba's 2.1 s of lookups out of a first two-link ``simulate``.
+functions compile with flags that read their values once (:class:`_Flags`), which cuts numba's
+lookups in a first two-link ``simulate`` from 1.8-2.3 s to 1.2-1.3 s.
 
 Nothing here changes numba's global state: the locator and the flags apply only to functions
 decorated with :func:`jit`.
@@ -334,10 +334,11 @@ class _Flags(Flags):
     numba keys its cache of overload implementations by the flags of the compile in progress
     (``_OverloadFunctionTemplate._get_impl``); each lookup hashes them and compares them with the
     key's, and each of those builds a dict of all of numba's options by property access. A
-    first two-link ``simulate`` looks up 14,704 times and built that dict 55,862 times (715
-    with these flags, the rest in numba's own compiles); the lookups took 2.14 s of it, 1.23 s
-    with these flags (a first UR5 run: 27,637 lookups, 3.40 -> 1.48 s). The same options, the
-    same values, the same equality and hash as :class:`numba.core.compiler.Flags` (which they
+    first two-link ``simulate`` looks up 14,704 times, for which numba's flags built that dict
+    55,200-55,900 times (the count moves with the order of type inference). With these flags,
+    46 are built, and 715 more in numba's own compiles. The lookups took 1.8-2.3 s, and
+    1.2-1.3 s with these flags; a first UR5 run makes 27,637 lookups, 3.1-3.4 s -> 1.5-1.6 s
+    (``benchmarks/bench_first_run.py --lookups``). The same options, the same values, the same equality and hash as :class:`numba.core.compiler.Flags` (which they
     compare equal to); any change of a value drops the memo. numba's own class is untouched:
     only the package's dispatchers compile with these (:class:`_Compiler`).
     """
