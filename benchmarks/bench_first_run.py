@@ -189,8 +189,9 @@ def main(argv=None) -> int:
     print(f"first runs from an empty numba cache: cpus {os.cpu_count()}, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     if args.lookups:
+        trees = [("this tree", str(SRC))] + ([(args.against, args.against)] if args.against else [])
         for name, scenario, case in (("two-link simulate", "step", 1), ("UR5 simulate", "ur5", 0)):
-            for label, src in (("this tree", str(SRC)), *((args.against, args.against) for _ in [0] if args.against)):
+            for label, src in trees:
                 print(f"{name:<22} {label}: {lookups(scenario, case, src)}")
         return 0
     if args.against:

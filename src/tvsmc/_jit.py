@@ -338,9 +338,12 @@ class _Flags(Flags):
     55,200-55,900 times (the count moves with the order of type inference). With these flags,
     46 are built, and 715 more in numba's own compiles. The lookups took 1.8-2.3 s, and
     1.2-1.3 s with these flags; a first UR5 run makes 27,637 lookups, 3.1-3.4 s -> 1.5-1.6 s
-    (``benchmarks/bench_first_run.py --lookups``). The same options, the same values, the same equality and hash as :class:`numba.core.compiler.Flags` (which they
-    compare equal to); any change of a value drops the memo. numba's own class is untouched:
-    only the package's dispatchers compile with these (:class:`_Compiler`).
+    (``benchmarks/bench_first_run.py --lookups``).
+
+    The same options, the same values, the same equality and hash as
+    :class:`numba.core.compiler.Flags` (which they compare equal to); any change of a value drops
+    the memo. numba's own class is untouched: only the package's dispatchers compile with these
+    (:class:`_Compiler`).
     """
 
     __slots__ = ("_memo",)
