@@ -24,7 +24,7 @@ the tree before (``benchmarks/bench_first_run.py --against``): two-link a median
 Compiler flags: numba compares the flags of the compile in progress at every lookup of an
 overload implementation, building a dict of all of its options each time; the package's
 functions compile with flags that read their values once (:class:`_Flags`), which cuts numba's
-lookups in a first two-link ``simulate`` from 1.8-2.3 s to 1.2-1.3 s.
+lookups in a first two-link ``simulate`` from 1.8-2.3 s to 1.1-1.3 s.
 
 Nothing here changes numba's global state: the locator and the flags apply only to functions
 decorated with :func:`jit`.
@@ -337,7 +337,7 @@ class _Flags(Flags):
     first two-link ``simulate`` looks up 14,704 times, for which numba's flags built that dict
     55,200-55,900 times (the count moves with the order of type inference). With these flags,
     46 are built, and 715 more in numba's own compiles. The lookups took 1.8-2.3 s, and
-    1.2-1.3 s with these flags; a first UR5 run makes 27,637 lookups, 3.1-3.4 s -> 1.5-1.6 s
+    1.1-1.3 s with these flags; a first UR5 run makes 27,637 lookups, 3.1-3.4 s -> 1.5-1.6 s
     (``benchmarks/bench_first_run.py --lookups``).
 
     The same options, the same values, the same equality and hash as
