@@ -25,12 +25,17 @@ compiled yet), on an otherwise idle machine:
     timed by a wrapper in the child process), their total time, and how often a ``Flags.values()``
     dict was built for them (numba's class; the package's ``_Flags`` keeps its own, counted apart).
     Counts are exact; the times move with the machine like everything else.
+(g) with ``--inliner`` (and ``--against SRC``): in a first ``simulate`` of each arm, the time
+    numba's IR inliner spends deep-copying the callee's blocks (``InlineWorker.inline_ir``'s
+    ``copy_ir``), and the number of block copies; the package's ``_InlinerCopy`` copies the
+    blocks of one callee with one memo.
 
 Run from the repository root (the ``urdf`` extra for (b) and (c))::
 
     PYTHONPATH=src python benchmarks/bench_first_run.py [--skip-reproduce] [--skip-file | --only-file]
     PYTHONPATH=src python benchmarks/bench_first_run.py --against /tmp/base/src [--pairs 4]
     PYTHONPATH=src python benchmarks/bench_first_run.py --lookups [--against /tmp/base/src]
+    PYTHONPATH=src python benchmarks/bench_first_run.py --inliner [--against /tmp/base/src]
 """
 
 from __future__ import annotations
@@ -100,14 +105,53 @@ print(count[0], f"{spent[0]:.3f}", f"{time.perf_counter() - t0:.3f}", *(f"{k}={v
 """
 
 
-def lookups(scenario: str, case: int, src: str) -> str:
-    """(f): numba's overload lookups in a first ``simulate`` from an empty cache, for the tree ``src``."""
+INLINER = """
+import copy, sys, time, types
+spent, calls = [0.0], [0]
+
+def timed(x, memo=None):
+    t0 = time.perf_counter()
+    try:
+        return copy.deepcopy(x, memo)
+    finally:
+        spent[0] += time.perf_counter() - t0
+        calls[0] += 1
+
+shim = types.SimpleNamespace(deepcopy=timed, copy=copy.copy)
+try:   # this tree: the package's stand-in, timed where it calls copy.deepcopy
+    from tvsmc import _jit
+    _jit._install_inliner_copy()
+    _jit._copy_module = shim
+except AttributeError:   # a tree without it: numba's inliner calls copy.deepcopy itself
+    from numba.core import inline_closurecall
+    inline_closurecall.copy = shim
+from tvsmc import scenarios, simulate
+ex = scenarios.load(sys.argv[1]).cases[int(sys.argv[2])].experiment
+t0 = time.perf_counter()
+assert simulate(ex).ok
+print(calls[0], f"{spent[0]:.3f}", f"{time.perf_counter() - t0:.3f}")
+"""
+
+
+def _child(script: str, scenario: str, case: int, src: str) -> list[str]:
+    """Run ``script`` for one first ``simulate`` in a new process with an empty cache, on the tree ``src``."""
     with tempfile.TemporaryDirectory() as cache:
-        p = subprocess.run([sys.executable, "-c", LOOKUPS, scenario, str(case)], env=_env(cache, src),
+        p = subprocess.run([sys.executable, "-c", script, scenario, str(case)], env=_env(cache, src),
                            capture_output=True, text=True, timeout=1800)
     if p.returncode != 0:
         raise RuntimeError(p.stderr)
-    n, spent, sim, *built = p.stdout.split()
+    return p.stdout.split()
+
+
+def inliner(scenario: str, case: int, src: str) -> str:
+    """(g): the inliner's block copies in a first ``simulate`` from an empty cache, for the tree ``src``."""
+    n, spent, sim = _child(INLINER, scenario, case, src)
+    return f"{int(n):,} block copies in {float(spent):.2f} s (simulate {float(sim):.1f} s)"
+
+
+def lookups(scenario: str, case: int, src: str) -> str:
+    """(f): numba's overload lookups in a first ``simulate`` from an empty cache, for the tree ``src``."""
+    n, spent, sim, *built = _child(LOOKUPS, scenario, case, src)
     return f"{int(n):,} lookups in {float(spent):.2f} s (simulate {float(sim):.1f} s); values() dicts built: " \
         f"{', '.join(built) or 'none'}"
 
@@ -185,14 +229,17 @@ def main(argv=None) -> int:
     ap.add_argument("--pairs", type=int, default=4, help="pairs of (e) per arm (default 4)")
     ap.add_argument("--lookups", action="store_true", help="(f) alone: numba's overload lookups (with --against: "
                     "that tree too)")
+    ap.add_argument("--inliner", action="store_true", help="(g) alone: numba's inliner's block copies (with "
+                    "--against: that tree too)")
     args = ap.parse_args(argv)
     print(f"first runs from an empty numba cache: cpus {os.cpu_count()}, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    if args.lookups:
+    if args.lookups or args.inliner:
         trees = [("this tree", str(SRC))] + ([(args.against, args.against)] if args.against else [])
         for name, scenario, case in (("two-link simulate", "step", 1), ("UR5 simulate", "ur5", 0)):
             for label, src in trees:
-                print(f"{name:<22} {label}: {lookups(scenario, case, src)}")
+                figure = lookups(scenario, case, src) if args.lookups else inliner(scenario, case, src)
+                print(f"{name:<22} {label}: {figure}")
         return 0
     if args.against:
         for name, scenario, case in (("two-link simulate", "step", 1), ("UR5 simulate", "ur5", 0)):

@@ -26,15 +26,24 @@ overload implementation, building a dict of all of its options each time; the pa
 functions compile with flags that read their values once (:class:`_Flags`), which cuts numba's
 lookups in a first two-link ``simulate`` from 1.8-2.3 s to 1.1-1.3 s.
 
-Nothing here changes numba's global state: the locator and the flags apply only to functions
-decorated with :func:`jit`.
+Inlining: numba inlines a callee by deep-copying its IR block by block, each block's copy
+copying the whole variable scope again; while a package function compiles, the blocks of one
+callee are copied with one memo (:class:`_InlinerCopy`), which cuts those copies in a first
+two-link ``simulate`` from 0.77 s to 0.29 s (UR5 0.91 -> 0.31 s).
+
+What changes numba's state: the locator and the flags apply only to functions decorated with
+:func:`jit`. The inliner's copy is the one thing replaced in numba itself (the ``copy`` module
+its inliner module sees, at the first package compile, not at import): outside a package
+compile, and for any other caller, it is ``copy.deepcopy``.
 """
 
 from __future__ import annotations
 
+import copy as _copy_module
 import functools
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 import numba
@@ -382,11 +391,75 @@ class _Flags(Flags):
         return self._HASH
 
 
+class _InlinerCopy:
+    """The ``copy`` module as numba's IR inliner sees it: during a package compile, the blocks of
+    one callee's IR are deep-copied with one memo.
+
+    numba inlines a callee (an ``@overload(..., inline="always")`` implementation, a
+    ``jit(inline="always")`` function) by copying its IR block by block
+    (``numba.core.inline_closurecall.InlineWorker.inline_ir``, its inner ``copy_ir``:
+    ``copy.deepcopy(block)`` for each block, twice per call site). All blocks share one variable
+    scope, and every variable points to it, so each block's copy copies the whole scope again:
+    the cost grows with blocks x variables. Called from ``copy_ir`` while a package function
+    compiles, :meth:`deepcopy` copies the blocks of one ``copy_ir`` call with a memo they
+    share: the scope, and anything else the blocks share, is copied once and shared in the copy
+    as in the original (what ``copy.deepcopy`` of all the blocks at once gives). numba then
+    points every inlined block at the caller's scope. From any other caller, or outside a
+    package compile, it is ``copy.deepcopy`` itself. In a first two-link ``simulate`` the
+    inliner's 418 block copies took 0.77 s of 11.1 s, and take 0.29 s (UR5: 398 copies,
+    0.91 -> 0.31 s of 17.7 s; ``benchmarks/bench_first_run.py --inliner``); the loop's machine
+    code is the same instructions.
+    """
+
+    def __init__(self):
+        self.active = 0          # package compiles in progress (numba's compiler lock: one thread)
+        self._frame = None       # the copy_ir call whose blocks share self._memo (held: no id reuse)
+        self._memo = None
+
+    def __getattr__(self, name):     # copy.copy, copy.Error, ...: the module's own
+        return getattr(_copy_module, name)
+
+    def deepcopy(self, x, memo=None):
+        if self.active and memo is None:
+            frame = sys._getframe(1)
+            if frame.f_code.co_name == "copy_ir":
+                if frame is not self._frame:
+                    self._frame, self._memo = frame, {}
+                return _copy_module.deepcopy(x, self._memo)
+        return _copy_module.deepcopy(x, memo)
+
+    def clear(self):
+        self._frame = self._memo = None
+
+
+_INLINER_COPY = _InlinerCopy()
+
+
+def _install_inliner_copy() -> None:
+    """Point numba's inliner at :data:`_INLINER_COPY` (once, at the first package compile; it
+    is ``copy`` itself outside package compiles). Left alone if something else replaced it."""
+    from numba.core import inline_closurecall
+
+    if inline_closurecall.copy is _copy_module:
+        inline_closurecall.copy = _INLINER_COPY
+
+
 class _Compiler(_FunctionCompiler):
-    """numba's function compiler, compiling with :class:`_Flags` (through its hook for the flags)."""
+    """numba's function compiler, compiling with :class:`_Flags` (through its hook for the flags)
+    and with :class:`_InlinerCopy` copying the IR it inlines."""
 
     def _customize_flags(self, flags):
         return _Flags(super()._customize_flags(flags))
+
+    def _compile_core(self, args, return_type):
+        _install_inliner_copy()
+        _INLINER_COPY.active += 1
+        try:
+            return super()._compile_core(args, return_type)
+        finally:
+            _INLINER_COPY.active -= 1
+            if not _INLINER_COPY.active:
+                _INLINER_COPY.clear()
 
 
 def _dispatcher(f, options: dict, cache_class=_PackageCache):
