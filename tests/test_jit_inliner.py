@@ -3,10 +3,11 @@ callee with one memo.
 
 numba inlines a callee by deep-copying its IR block by block (``InlineWorker.inline_ir``), so each
 block's copy copies the whole variable scope again. The package's stand-in copies the blocks of one
-callee together. The references here are the callee's own IR (the copy must be a deep copy of every
-block with the original's structure: the same statements, new objects throughout, one scope for
-all blocks as in the original), the same functions compiled by plain ``numba.njit`` (numba's own
-copy, one scope per block), and the Python functions themselves for the results.
+callee together. The references here are the callee's own IR (the copy numba keeps unmutated, which
+``inline_ir`` returns, must hold every block under its label with the same statements, each block and
+statement a new object, its variables pointing to one new scope shared by all blocks as in the
+original), the same functions compiled by plain ``numba.njit`` (numba's own copy, one scope per
+block), and the Python functions themselves for the results.
 """
 
 from __future__ import annotations
@@ -114,6 +115,9 @@ def test_a_package_compile_copies_a_callee_as_one_whole(monkeypatch, kind):
             assert all(v.scope is scope for v in _vars(new))               # variables point to the shared scope
     first, second = (set(map(id, c.blocks.values())) for _, c in copies)
     assert not first & second                                 # two inlinings never share blocks
+    if kind == "overload":   # both call sites copy the one IR numba keeps: a memo kept across copies would alias
+        assert copies[0][0].keys() == copies[1][0].keys()
+        assert all(copies[0][0][k][0] is copies[1][0][k][0] for k in copies[0][0])
     assert disp(x, -1.0, 3.0) == CALLERS[kind](x, -1.0, 3.0)
 
 
@@ -129,7 +133,7 @@ def test_outside_a_package_compile_numba_copies_as_it_always_did(monkeypatch):
 
 @pytest.mark.parametrize("kind", sorted(CALLERS))
 @given(values=st.lists(st.floats(-1e3, 1e3), min_size=0, max_size=8), a=st.floats(-10, 10), width=st.floats(0, 10))
-def test_compiled_with_the_shared_copy_equals_python(kind, values, a, width):
+def test_compiled_by_the_package_equals_python(kind, values, a, width):
     x = np.array(values, dtype=float)
     expect = CALLERS[kind](x, a, a + width)
     got = _COMPILED[kind](x, a, a + width)
@@ -140,10 +144,10 @@ _COMPILED = {kind: _package(f) for kind, f in CALLERS.items()}
 
 
 def test_nothing_is_held_after_a_compile():
-    """The memo and the copy_ir frame it belongs to are dropped when the outermost compile ends."""
+    """The memo (and the copies it holds) is dropped when the outermost compile ends."""
     disp = _package(_twice)
     disp(np.ones(3), 0.0, 2.0)
-    assert _INLINER_COPY.active == 0 and _INLINER_COPY._frame is None and _INLINER_COPY._memo is None
+    assert _INLINER_COPY.active == 0 and _INLINER_COPY._memo is None
     assert inline_closurecall.copy is _INLINER_COPY   # installed by the first package compile
 
 
@@ -153,8 +157,46 @@ def test_from_any_other_caller_it_is_copy_deepcopy(value):
     _INLINER_COPY.active += 1
     try:
         a, b = _INLINER_COPY.deepcopy(value), _INLINER_COPY.deepcopy(value)
+        assert _INLINER_COPY._memo is None                    # no memo was started for these
     finally:
         _INLINER_COPY.active -= 1
         _INLINER_COPY.clear()
     assert a == value and a is not value and a is not b
-    assert _INLINER_COPY._memo is None
+
+
+def _not_copy_ir(the_ir):
+    """Copies an IR's blocks one by one as ``copy_ir`` does (its argument's name too), under another name."""
+    out = []
+    for blk in the_ir.blocks.values():
+        out.append(_INLINER_COPY.deepcopy(blk))
+    return out
+
+
+def test_only_numbas_copy_ir_shares_the_memo():
+    """The same loop over an IR's blocks under another name, during a compile: numba's per-block copy."""
+    from numba.core.compiler import run_frontend
+
+    the_ir = run_frontend(_clip_sum)
+    assert len(the_ir.blocks) > 2
+    _INLINER_COPY.active += 1
+    try:
+        copies = _not_copy_ir(the_ir)
+    finally:
+        _INLINER_COPY.active -= 1
+        _INLINER_COPY.clear()
+    assert len({id(b.scope) for b in copies}) == len(copies)
+
+
+def test_a_compile_that_fails_leaves_numba_copying_as_before(monkeypatch):
+    """A typing error inside a package compile: the count of compiles in progress and the memo are back to
+    nothing, and numba's own compile that follows copies block by block again."""
+    def bad(x):
+        return _inlined(x, 0.0, 1.0) + "text"
+
+    with pytest.raises(numba.core.errors.TypingError):
+        _package(bad)(np.ones(2))
+    assert _INLINER_COPY.active == 0 and _INLINER_COPY._memo is None
+    copies = _copies(monkeypatch, lambda: _plain(_twice)(np.ones(3), 0.0, 2.0))
+    assert len(copies) == 2
+    for source, copy in copies:
+        assert len({id(b.scope) for b in copy.blocks.values()}) == len(source)

@@ -29,12 +29,13 @@ lookups in a first two-link ``simulate`` from 1.8-2.3 s to 1.1-1.3 s.
 Inlining: numba inlines a callee by deep-copying its IR block by block, each block's copy
 copying the whole variable scope again; while a package function compiles, the blocks of one
 callee are copied with one memo (:class:`_InlinerCopy`), which cuts those copies in a first
-two-link ``simulate`` from 0.77 s to 0.29 s (UR5 0.91 -> 0.31 s).
+two-link ``simulate`` from 0.77 s to 0.29-0.34 s (UR5 0.91 -> 0.31-0.33 s).
 
 What changes numba's state: the locator and the flags apply only to functions decorated with
 :func:`jit`. The inliner's copy is the one thing replaced in numba itself (the ``copy`` module
 its inliner module sees, at the first package compile, not at import): outside a package
-compile, and for any other caller, it is ``copy.deepcopy``.
+compile (and of the functions compiled within one), and for any other caller, it is
+``copy.deepcopy``.
 """
 
 from __future__ import annotations
@@ -404,17 +405,19 @@ class _InlinerCopy:
     compiles, :meth:`deepcopy` copies the blocks of one ``copy_ir`` call with a memo they
     share: the scope, and anything else the blocks share, is copied once and shared in the copy
     as in the original (what ``copy.deepcopy`` of all the blocks at once gives). numba then
-    points every inlined block at the caller's scope. From any other caller, or outside a
-    package compile, it is ``copy.deepcopy`` itself. In a first two-link ``simulate`` the
-    inliner's 418 block copies took 0.77 s of 11.1 s, and take 0.29 s (UR5: 398 copies,
-    0.91 -> 0.31 s of 17.7 s; ``benchmarks/bench_first_run.py --inliner``); the loop's machine
+    points every inlined block at the caller's scope. A new memo starts with the first block of
+    each ``copy_ir`` call, so two copies of one callee (two call sites) never share an object.
+    From any other caller, or outside a package compile, it is ``copy.deepcopy`` itself; a
+    function of numba's (or a user's) compiled *during* a package compile, because the package
+    function calls it, is copied this way too. In a first two-link ``simulate`` the
+    inliner's 418 block copies took 0.77 s of 11.1 s, and take 0.29-0.34 s (UR5: 398 copies,
+    0.91 -> 0.31-0.33 s of 17.7 s; ``benchmarks/bench_first_run.py --inliner``); the loop's machine
     code is the same instructions.
     """
 
     def __init__(self):
         self.active = 0          # package compiles in progress (numba's compiler lock: one thread)
-        self._frame = None       # the copy_ir call whose blocks share self._memo (held: no id reuse)
-        self._memo = None
+        self._memo = None        # the memo of the copy_ir call in progress (or the last one)
 
     def __getattr__(self, name):     # copy.copy, copy.Error, ...: the module's own
         return getattr(_copy_module, name)
@@ -422,14 +425,17 @@ class _InlinerCopy:
     def deepcopy(self, x, memo=None):
         if self.active and memo is None:
             frame = sys._getframe(1)
-            if frame.f_code.co_name == "copy_ir":
-                if frame is not self._frame:
-                    self._frame, self._memo = frame, {}
-                return _copy_module.deepcopy(x, self._memo)
+            blocks = getattr(frame.f_locals.get("the_ir"), "blocks", None) if frame.f_code.co_name == "copy_ir" \
+                else None
+            if isinstance(blocks, dict) and blocks:
+                shared = self._memo
+                if shared is None or x is next(iter(blocks.values())):  # copy_ir starts with the first block
+                    shared = self._memo = {}
+                return _copy_module.deepcopy(x, shared)
         return _copy_module.deepcopy(x, memo)
 
     def clear(self):
-        self._frame = self._memo = None
+        self._memo = None
 
 
 _INLINER_COPY = _InlinerCopy()
