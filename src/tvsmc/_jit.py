@@ -425,13 +425,12 @@ class _InlinerCopy:
     def deepcopy(self, x, memo=None):
         if self.active and memo is None:
             frame = sys._getframe(1)
-            blocks = getattr(frame.f_locals.get("the_ir"), "blocks", None) if frame.f_code.co_name == "copy_ir" \
-                else None
+            the_ir = frame.f_locals.get("the_ir") if frame.f_code.co_name == "copy_ir" else None
+            blocks = getattr(the_ir, "blocks", None)
             if isinstance(blocks, dict) and blocks:
-                shared = self._memo
-                if shared is None or x is next(iter(blocks.values())):  # copy_ir starts with the first block
-                    shared = self._memo = {}
-                return _copy_module.deepcopy(x, shared)
+                if self._memo is None or x is next(iter(blocks.values())):  # copy_ir starts with the first block
+                    self._memo = {}
+                return _copy_module.deepcopy(x, self._memo)
         return _copy_module.deepcopy(x, memo)
 
     def clear(self):
