@@ -23,13 +23,11 @@ the tree before (``benchmarks/bench_first_run.py --against``): two-link a median
 
 Compiler flags: numba compares the flags of the compile in progress at every lookup of an
 overload implementation, building a dict of all of its options each time; the package's
-functions compile with flags that read their values once (:class:`_Flags`), which cuts numba's
-lookups in a first two-link ``simulate`` from 1.8-2.3 s to 1.1-1.3 s.
+functions compile with flags that read their values once (:class:`_Flags`, with its figures).
 
 Inlining: numba inlines a callee by deep-copying its IR block by block, each block's copy
 copying the whole variable scope again; while a package function compiles, the blocks of one
-callee are copied with one memo (:class:`_InlinerCopy`), which cuts those copies in a first
-two-link ``simulate`` from 0.77 s to 0.29-0.34 s (UR5 0.91 -> 0.31-0.33 s).
+callee are copied with one memo (:class:`_InlinerCopy`, with its figures).
 
 What changes numba's state: the locator and the flags apply only to functions decorated with
 :func:`jit`. The inliner's copy is the one thing replaced in numba itself (the ``copy`` module
