@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from tvsmc.cli import main
+from tvsmc.cli import common, main
 
 
 def _rows(out):
@@ -178,7 +178,9 @@ def test_progress_bar_not_in_logs(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "tvsmc.cli", "reproduce", "tn", "--out", str(tmp_path)],
                           capture_output=True, text=True)
     assert proc.returncode == 0
-    assert proc.stderr == ""
+    assert "\r" not in proc.stderr
+    # on a cache that does not hold the loop yet, the compile's own lines, and nothing else
+    assert all(line.startswith("tvsmc: compiled ") for line in proc.stderr.splitlines()), proc.stderr
 
 
 class _Terminal(io.StringIO):
@@ -187,7 +189,19 @@ class _Terminal(io.StringIO):
 
 
 def test_progress_bar_on_a_terminal(tmp_path, monkeypatch):
+    """On a terminal the bar draws \\r frames; the delay is set to 0 so that a fast machine, which
+    runs ``tn`` in under the default 1 s, still shows it."""
     term = _Terminal()
     monkeypatch.setattr(sys, "stderr", term)
-    assert main(["reproduce", "tn", "--out", str(tmp_path)]) == 0  # about 3 s: past the bar's 1 s delay
+    monkeypatch.setattr(common, "PROGRESS_DELAY_S", 0.0)
+    assert main(["reproduce", "tn", "--out", str(tmp_path)]) == 0
     assert "\r" in term.getvalue() and "tvsmc:" in term.getvalue()
+
+
+def test_progress_bar_waits_for_its_delay(tmp_path, monkeypatch):
+    """A command that ends before the delay leaves nothing on the terminal (no flash of a bar)."""
+    term = _Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    monkeypatch.setattr(common, "PROGRESS_DELAY_S", 1e6)
+    assert main(["reproduce", "tn", "--out", str(tmp_path)]) == 0
+    assert term.getvalue() == ""

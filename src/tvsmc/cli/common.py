@@ -215,16 +215,21 @@ def load_document(command: str, config: str) -> tuple[dict, str]:
     return doc, str(config)
 
 
+#: seconds before the progress bar first shows: a command that ends sooner prints no bar at all
+PROGRESS_DELAY_S = 1.0
+
+
 def progress_bar(args, desc: str, unit: str, total: int | None = 0):
     """The one progress bar of every command: tqdm on stderr when it is a terminal, else None.
 
-    Never under ``--json``, in a pipe or in a log file (no ``\\r`` frames there).
+    Never under ``--json``, in a pipe or in a log file (no ``\\r`` frames there); on a terminal,
+    only once the command has run for :data:`PROGRESS_DELAY_S`.
     """
     if getattr(args, "json", False) or not sys.stderr.isatty():
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, delay=1.0, leave=False, smoothing=0.1)
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, delay=PROGRESS_DELAY_S, leave=False, smoothing=0.1)
 
 
 def need_sweep_extra() -> None:
