@@ -38,22 +38,24 @@ compile (and of the functions compiled within one), and for any other caller, it
 
 from __future__ import annotations
 
+import contextlib
 import copy as _copy_module
 import functools
 import hashlib
+import itertools
 import os
+import pickle
 import sys
 from pathlib import Path
 
 import numba
 import numba.core.registry
 from numba.core import types
-import pickle
-
 from numba.core.caching import CompileResultCacheImpl, FunctionCache, IndexDataCacheFile, _CacheLocator
 from numba.core.compiler import Flags
 from numba.core.dispatcher import _FunctionCompiler
 from numba.core.targetconfig import TargetConfig
+from numba.core.typing.templates import Signature
 
 __all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "overload_inline", "is_model", "package_stamp",
            "note_plugin", "plugin_sources"]
@@ -200,14 +202,72 @@ class _PackageCacheImpl(CompileResultCacheImpl):
 
 
 class _SafeIndex(IndexDataCacheFile):
-    """An index whose entries may name classes this process cannot import (another process's
-    plug-in): then it reads as empty (a miss, recompiled), never as an error."""
+    """numba's index of a function's cache files, safe to share between processes.
+
+    * Entries may name classes this process cannot import (another process's plug-in): the
+      index then reads as empty (a miss, recompiled), never as an error.
+    * Saves from several processes at once (the test workers, ``tvsmc warm``'s processes, a
+      sweep's workers) keep every entry with its own machine code. numba's own save reads the
+      index, takes the first data-file number it does not list and writes both files, unlocked:
+      two processes saving two signatures at once take the same number, and the index can end
+      up naming one signature's file while the file holds the other's machine code. A process
+      that loads it runs code compiled for other types (seen in the suite: the release of a
+      GSMC stepper's context ran the fixed-time law's code, a segmentation fault). Here a save
+      holds an exclusive lock on the index (:func:`_locked`) from reading it to writing it, and
+      writes the data file before the index that names it.
+    * A load checks that the machine code it read was compiled for the signature asked (the
+      signature stored with it): otherwise it is a miss, recompiled, so that a file mixed up
+      by another writer (numba's own, or where no lock can be taken) is never run.
+    """
 
     def _load_index(self):
         try:
             return super()._load_index()
         except (ImportError, AttributeError, EOFError, TypeError, pickle.UnpicklingError):
             return {}
+
+    def save(self, key, data):
+        with _locked(self._index_path + ".lock"):
+            overloads = self._load_index()
+            name = overloads.get(key)
+            if name is None:
+                taken = set(overloads.values())
+                name = next(n for n in map(self._data_name, itertools.count(1)) if n not in taken)
+                overloads[key] = name
+            self._save_data(name, data)
+            self._save_index(overloads)
+
+    def load(self, key):
+        data = super().load(key)
+        return data if data is None or _compiled_for(data, key[0]) else None
+
+
+def _compiled_for(payload, sig) -> bool:
+    """Whether a cache file's payload (numba's reduced compile result) was compiled for the
+    argument types ``sig``; a payload without a signature (another numba's layout) passes."""
+    stored = next((x for x in payload if isinstance(x, Signature)), None) if isinstance(payload, tuple) else None
+    return stored is None or tuple(stored.args) == tuple(sig)
+
+
+@contextlib.contextmanager
+def _locked(path: str):
+    """An exclusive ``flock`` on the file ``path`` (created if missing) for the ``with`` body.
+
+    Where there is no ``fcntl`` (not POSIX) or the file cannot be opened, the body runs
+    unlocked: :func:`_compiled_for` still keeps a mixed-up entry from running.
+    """
+    try:
+        import fcntl
+        f = open(path, "ab")
+    except (ImportError, OSError):
+        yield
+        return
+    with f:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
 
 
 class _PackageCache(FunctionCache):
