@@ -20,9 +20,16 @@ at g(q0): no law, sensor, record or Python), and the plant plus one ``plant_inve
 per period, the least a model-based law computes (M v' + C v + g; GSMC's is that plus its
 regressor columns). MuJoCo over a floor is the largest ratio a loop of that much work could show.
 
+A third engine with ``--pinocchio-cpp``: Pinocchio's own forward dynamics (``pinocchio::aba``,
+C++, its joints specialised to their axes) in the same RK4 rollout as the plant floor, no Python
+in the loop (``benchmarks/pinocchio_rk4.cpp``, built with g++ -O3 -march=native against the
+headers of the ``pin`` and ``cmeel-eigen`` wheels, timed inside its process, a round of it
+between each round of the others). For the UR5 only; its final q must agree with tvsmc's RK4 of
+the same unforced motion.
+
 Run from the repository root (needs the ``bench`` and ``urdf`` extras)::
 
-    PYTHONPATH=src python benchmarks/bench_mujoco.py [--repeats 7]
+    PYTHONPATH=src python benchmarks/bench_mujoco.py [--repeats 7] [--pinocchio-cpp]
 """
 
 from __future__ import annotations
@@ -31,10 +38,14 @@ import argparse
 import importlib.metadata
 import math
 import os
+import shutil
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -159,35 +170,100 @@ def floors(ex: Experiment) -> dict:
             "plant+ID": lambda: _plant_floor(model, cfg.q0, cfg.qd0, tau, TS, N, True)}
 
 
-def cpu_times(fns: dict, repeats: int) -> dict:
-    for fn in fns.values():
+def pinocchio_cpp(urdf: str, q0: np.ndarray, build_dir: str):
+    """Build ``pinocchio_rk4.cpp``; a function of no arguments that runs one rollout in it and
+    returns (its process CPU seconds, the final q). None, saying why, where it cannot be built."""
+    try:
+        pin = importlib.metadata.distribution("pin").locate_file("cmeel.prefix")
+        eigen = importlib.metadata.distribution("cmeel-eigen").locate_file("cmeel.prefix/include/eigen3")
+    except importlib.metadata.PackageNotFoundError as e:
+        print(f"--pinocchio-cpp: {e.name} is not installed (pip install pin cmeel-eigen)")
+        return None
+    if shutil.which("g++") is None:
+        print("--pinocchio-cpp: no g++")
+        return None
+    import pinocchio
+
+    exe, model = os.path.join(build_dir, "pinocchio_rk4"), os.path.join(build_dir, "model.txt")
+    pinocchio.buildModelFromUrdf(urdf).saveToText(model)   # the wheels carry no urdfdom headers for C++
+    # Pinocchio's own compile definitions (its CMake targets'), every template from the headers
+    defs = ["-DNDEBUG", "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+            "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12"]
+    cmd = ["g++", "-O3", "-march=native", "-std=c++17", *defs, f"-I{pin}/include", f"-I{eigen}",
+           str(Path(__file__).with_name("pinocchio_rk4.cpp")), "-o", exe, f"-L{pin}/lib", f"-Wl,-rpath,{pin}/lib",
+           "-lboost_serialization"]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        print("--pinocchio-cpp: the build failed:\n" + proc.stderr[-2000:])
+        return None
+    print(f"--pinocchio-cpp: built in {time.perf_counter() - t0:.0f} s")
+    args = [exe, model, str(N), repr(TS), "1", *map(repr, map(float, q0))]
+
+    def run():
+        out = subprocess.run(args, capture_output=True, text=True, check=True).stdout.split("\n")
+        return float(out[0]), np.array(out[1].split(), dtype=float)
+
+    return run
+
+
+def cpu_times(fns: dict, repeats: int, self_timed: dict | None = None) -> dict:
+    """Process CPU seconds of each function, round by round; ``self_timed``: functions that time
+    themselves (another process) and return (seconds, ...)."""
+    self_timed = self_timed or {}
+    for fn in (*fns.values(), *self_timed.values()):
         fn(), fn()
-    ts = {k: [] for k in fns}
+    ts = {k: [] for k in (*fns, *self_timed)}
     for _ in range(repeats):
         for k, fn in fns.items():
             c0 = time.process_time()
             fn()
             ts[k].append(time.process_time() - c0)
+        for k, fn in self_timed.items():
+            ts[k].append(fn()[0])
     return ts
+
+
+def unforced_q(urdf: str, q0: np.ndarray, steps: int) -> np.ndarray:
+    """tvsmc's RK4 of the unforced motion from rest at q0 (no payload, no friction): q after ``steps``."""
+    from tvsmc.sim.integrators import RK4, integrate
+
+    plant = from_urdf(urdf, payload_frame="tool0", payload=0.0)
+    no_friction = Hardware.ideal(plant.n).compiled(plant.n)[3]
+    return integrate(RK4().compiled(), plant.compiled(), no_friction, np.array(q0, dtype=float), np.zeros(plant.n),
+                     np.zeros(plant.n), TS, steps)[0]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--pinocchio-cpp", action="store_true",
+                    help="also Pinocchio's C++ aba in the same RK4 rollout (UR5; pin, cmeel-eigen and g++)")
     args = ap.parse_args(argv)
     print(f"tvsmc vs MuJoCo {mujoco.__version__}: cpus {os.cpu_count()}, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}; {N} steps of {TS * 1e3:g} ms, process CPU medians")
     rows = []
+    build = tempfile.TemporaryDirectory()
+    pin_row = None
     for name, ex, urdf in (("ur5", ur5_experiment(), ur5_path()), ("two-link", two_link_experiment(), str(TWO_LINK_URDF))):
         m = mujoco_model(urdf)
         assert m.nv == ex.plant.n, (m.nv, ex.plant.n)
         res = simulate(ex)
         assert res.ok, res.status
         dq = agreement(m, urdf, ex.config.q0)
+        extra = {}
+        if args.pinocchio_cpp and name == "ur5":
+            run = pinocchio_cpp(urdf, ex.config.q0, build.name)
+            if run is not None:
+                extra["pinocchio"] = run
         ts = cpu_times({"tvsmc": lambda ex=ex: simulate(ex), "mujoco": mujoco_rollout(m, ex.config.q0), **floors(ex)},
-                       args.repeats)
+                       args.repeats, extra)
         med = {k: statistics.median(v) * 1e3 for k, v in ts.items()}
-        ratio = {k: statistics.median(b / a for a, b in zip(ts[k], ts["mujoco"])) for k in ("tvsmc", "plant", "plant+ID")}
+        ratio = {k: statistics.median(b / a for a, b in zip(ts[k], ts["mujoco"])) for k in ("tvsmc", "plant", "plant+ID",
+                                                                                          *extra)}
+        if extra:
+            dq_pin = float(np.max(np.abs(extra["pinocchio"]()[1] - unforced_q(urdf, ex.config.q0, N))))
+            pin_row = (name, med, ratio, dq_pin)
         rows.append((name, med, ratio, dq))
     print(f"{'arm':<9} {'tvsmc loop ms':>13} {'MuJoCo physics ms':>17} {'MuJoCo/tvsmc':>12} {'max dq 0.1 s':>12}  targets")
     for name, med, ratio, dq in rows:
@@ -202,6 +278,14 @@ def main(argv=None) -> int:
     for name, med, ratio, _ in rows:
         print(f"{name:<9} {med['plant']:9.2f} {ratio['plant']:12.2f} {med['plant+ID']:11.2f} {ratio['plant+ID']:17.2f} "
               f"{med['tvsmc'] - med['plant']:15.2f}")
+    if pin_row is not None:
+        name, med, ratio, dq_pin = pin_row
+        print("Pinocchio's C++ aba in the same RK4 rollout (4 forward dynamics a period, zero torque), same rounds")
+        print(f"{'arm':<9} {'Pinocchio ms':>12} {'MuJoCo/Pinocchio':>16} {'tvsmc plant ms':>14} "
+              f"{'Pinocchio/plant':>15} {'max dq 1 s':>10}")
+        print(f"{name:<9} {med['pinocchio']:12.2f} {ratio['pinocchio']:16.2f} {med['plant']:14.2f} "
+              f"{med['pinocchio'] / med['plant']:15.2f} {dq_pin:10.1e}")
+    build.cleanup()
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 
