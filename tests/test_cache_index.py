@@ -29,6 +29,11 @@ from tvsmc._jit import jit
 
 
 @jit
+def scale(x):
+    return 2 * x
+
+
+@jit
 def weighted(xs):
     """sum of xs, times the tuple's length: one signature (and machine code) per length and type"""
     s = 0.0
@@ -48,17 +53,19 @@ def expected(xs):
     return float(sum(xs)) * len(xs)
 """
 
-# a writer: compiles its signatures, starting at a given wall-clock time; every write of a data
-# file waits 0.2 s first (a save reads the index, writes the data file, then the index), so each
-# save's read-modify-write window is wide open to the other writer's
+# a writer: compiles its signatures, starting at a given wall-clock time; every write of an index
+# or a data file waits first (0.1 s, 0.2 s), so each save's read-modify-write window is wide open
+# to the other writer's, whichever file a save writes first
 WRITER = """
 import sys, time
 import numba.core.caching as caching
-_write = caching.IndexDataCacheFile._save_data
-def slow_write(self, name, data):
-    time.sleep(0.2)
-    _write(self, name, data)
-caching.IndexDataCacheFile._save_data = slow_write
+def slow(write, pause):
+    def slowed(self, *args):
+        time.sleep(pause)
+        write(self, *args)
+    return slowed
+caching.IndexDataCacheFile._save_index = slow(caching.IndexDataCacheFile._save_index, 0.1)
+caching.IndexDataCacheFile._save_data = slow(caching.IndexDataCacheFile._save_data, 0.2)
 sys.path.insert(0, sys.argv[1])
 import plug, plugargs
 start = float(sys.argv[3])
@@ -107,6 +114,16 @@ def _index(cache):
     return path, version, stamp, overloads
 
 
+def _signature_in(payload):
+    """The numba ``Signature`` a cache file's payload (nested tuples) holds: its compile result's."""
+    for x in payload:
+        if type(x).__name__ == "Signature":
+            return x
+        if isinstance(x, tuple) and (found := _signature_in(x)) is not None:
+            return found
+    return None
+
+
 def test_two_processes_saving_at_once_keep_every_entry_with_its_own_machine_code(tmp_path):
     env, cache = _setup(tmp_path)
     start = f"{time.time() + 4.0:.3f}"   # both writers are past their imports by then
@@ -140,7 +157,46 @@ def test_an_entry_whose_file_holds_another_signatures_code_is_a_miss_not_run(tmp
         f.write(dumps((stamp, overloads)))
     # the files really are mixed up: the one the index names for the int tuple holds the float code
     with open(os.path.join(os.path.dirname(path), overloads[k1]), "rb") as f:
-        held = next(x for x in pickle.load(f) if type(x).__name__ == "Signature")
+        held = _signature_in(pickle.load(f))
     assert tuple(held.args) == tuple(k2[0]) != tuple(k1[0])
     # the swapped two are recompiled (the right results), the other 18 load
     assert _read(tmp_path, env) == (0, N_SIGS - 2, 2)
+
+
+# explicit signatures of every form numba's compile takes, in a process that may make flock fail
+EXPLICIT = """
+import errno, fcntl, sys
+if sys.argv[2] == "no-flock":
+    def refuse(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+    fcntl.flock = refuse
+from numba.core import types
+sys.path.insert(0, sys.argv[1])
+import plug
+plug.scale.compile("float64(float64)")
+plug.scale.compile(types.int64(types.int64))
+plug.scale.compile((types.complex128,))
+assert plug.scale(1.5) == 3.0 and plug.scale(2) == 4 and plug.scale(1j) == 2j
+st = plug.scale.stats
+print(sum(st.cache_hits.values()), sum(st.cache_misses.values()))
+"""
+
+
+def _explicit(tmp_path, env, flock):
+    out = subprocess.run([sys.executable, "-c", EXPLICIT, str(tmp_path), flock], env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    return tuple(map(int, out.stdout.split()))
+
+
+def test_signatures_given_as_a_string_a_signature_or_a_tuple_hit_in_the_next_process(tmp_path):
+    env, _ = _setup(tmp_path)
+    assert _explicit(tmp_path, env, "flock") == (0, 3)
+    assert _explicit(tmp_path, env, "flock") == (3, 0)
+
+
+def test_a_file_system_without_flock_still_saves_and_loads(tmp_path):
+    """flock failing (ENOLCK: NFS without its lock daemon) costs the lock, not the cache or the call."""
+    env, _ = _setup(tmp_path)
+    assert _explicit(tmp_path, env, "no-flock") == (0, 3)
+    assert _explicit(tmp_path, env, "no-flock") == (3, 0)

@@ -204,4 +204,6 @@ def test_progress_bar_waits_for_its_delay(tmp_path, monkeypatch):
     monkeypatch.setattr(sys, "stderr", term)
     monkeypatch.setattr(common, "PROGRESS_DELAY_S", 1e6)
     assert main(["reproduce", "tn", "--out", str(tmp_path)]) == 0
-    assert term.getvalue() == ""
+    assert "\r" not in term.getvalue() and "it/s" not in term.getvalue()
+    # on a cache that does not hold the loop yet, the compile's own lines, and nothing else
+    assert all(line.startswith("tvsmc: compiled ") for line in term.getvalue().splitlines()), term.getvalue()

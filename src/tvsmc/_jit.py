@@ -55,7 +55,6 @@ from numba.core.caching import CompileResultCacheImpl, FunctionCache, IndexDataC
 from numba.core.compiler import Flags
 from numba.core.dispatcher import _FunctionCompiler
 from numba.core.targetconfig import TargetConfig
-from numba.core.typing.templates import Signature
 
 __all__ = ["jit", "JIT_OPTIONS", "OVERLOAD", "OVERLOAD_OPTIONS", "overload_inline", "is_model", "package_stamp",
            "note_plugin", "plugin_sources"]
@@ -215,10 +214,13 @@ class _SafeIndex(IndexDataCacheFile):
       GSMC stepper's context ran the fixed-time law's code, a segmentation fault). Here a save
       holds an exclusive lock on the index (:func:`_locked`) from reading it to writing it, and
       writes the data file before the index that names it.
-    * A load checks that the machine code it read was compiled for the signature asked (the
-      signature stored with it): otherwise it is a miss, recompiled, so that a file mixed up
-      by another writer (numba's own, or where no lock can be taken) is never run.
+    * Each data file holds its entry's whole index key beside the machine code, and a load
+      compares the two with the index's own equality (argument types, CPU, bytecode, plug-in
+      digests): a file mixed up by another writer (where no lock could be taken) is a miss,
+      recompiled, never run.
     """
+
+    _KEYED = "tvsmc-keyed-entry-1"   # first item of a data file written by this class
 
     def _load_index(self):
         try:
@@ -234,27 +236,24 @@ class _SafeIndex(IndexDataCacheFile):
                 taken = set(overloads.values())
                 name = next(n for n in map(self._data_name, itertools.count(1)) if n not in taken)
                 overloads[key] = name
-            self._save_data(name, data)
+            self._save_data(name, (self._KEYED, key, data))
             self._save_index(overloads)
 
     def load(self, key):
         data = super().load(key)
-        return data if data is None or _compiled_for(data, key[0]) else None
-
-
-def _compiled_for(payload, sig) -> bool:
-    """Whether a cache file's payload (numba's reduced compile result) was compiled for the
-    argument types ``sig``; a payload without a signature (another numba's layout) passes."""
-    stored = next((x for x in payload if isinstance(x, Signature)), None) if isinstance(payload, tuple) else None
-    return stored is None or tuple(stored.args) == tuple(sig)
+        if isinstance(data, tuple) and len(data) == 3 and data[0] == self._KEYED and data[1] == key:
+            return data[2]
+        return None   # no entry, or a file that holds another entry (or was not written by this class)
 
 
 @contextlib.contextmanager
 def _locked(path: str):
     """An exclusive ``flock`` on the file ``path`` (created if missing) for the ``with`` body.
 
-    Where there is no ``fcntl`` (not POSIX) or the file cannot be opened, the body runs
-    unlocked: :func:`_compiled_for` still keeps a mixed-up entry from running.
+    Where no lock can be had (no ``fcntl``: not POSIX; a file that cannot be opened; a file
+    system without ``flock``, e.g. NFS without its lock daemon), the body runs unlocked: entries
+    may then be lost (misses), and the key check of :meth:`_SafeIndex.load` still keeps a
+    mixed-up file from running.
     """
     try:
         import fcntl
@@ -263,7 +262,11 @@ def _locked(path: str):
         yield
         return
     with f:
-        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+        except OSError:
+            yield
+            return
         try:
             yield
         finally:
