@@ -200,3 +200,21 @@ def test_a_file_system_without_flock_still_saves_and_loads(tmp_path):
     env, _ = _setup(tmp_path)
     assert _explicit(tmp_path, env, "no-flock") == (0, 3)
     assert _explicit(tmp_path, env, "no-flock") == (3, 0)
+
+
+def test_a_file_rewritten_by_a_process_with_other_sources_is_a_miss(tmp_path, monkeypatch):
+    """The index read by this process names a file that a process with other package sources
+    (another checkout on the same cache) rewrote for the same key: its code may inline other
+    helpers, so it is recompiled, not run."""
+    env, cache = _setup(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert _read(tmp_path, env) == (0, 0, N_SIGS)
+    path, _, stamp, overloads = _index(cache)
+    k = next(k for k in overloads if k[0] == (types.UniTuple(types.float64, 4),))
+    data_path = os.path.join(os.path.dirname(path), overloads[k])
+    with open(data_path, "rb") as f:
+        held = pickle.load(f)
+    assert stamp in held   # the file carries the sources' stamp of the process that wrote it
+    with open(data_path, "wb") as f:
+        f.write(dumps(tuple("0" * len(stamp) if x == stamp else x for x in held)))
+    assert _read(tmp_path, env) == (0, N_SIGS - 1, 1)

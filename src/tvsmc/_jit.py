@@ -214,10 +214,11 @@ class _SafeIndex(IndexDataCacheFile):
       GSMC stepper's context ran the fixed-time law's code, a segmentation fault). Here a save
       holds an exclusive lock on the index (:func:`_locked`) from reading it to writing it, and
       writes the data file before the index that names it.
-    * Each data file holds its entry's whole index key beside the machine code, and a load
-      compares the two with the index's own equality (argument types, CPU, bytecode, plug-in
-      digests): a file mixed up by another writer (where no lock could be taken) is a miss,
-      recompiled, never run.
+    * Each data file holds the package's source stamp and its entry's whole index key beside the
+      machine code, and a load compares them with the index's own (argument types, CPU,
+      bytecode, plug-in digests): a file mixed up by another writer (where no lock could be
+      taken), or rewritten by a process with other sources between this one's reads of the
+      index and of the file, is a miss, recompiled, never run.
     """
 
     _KEYED = "tvsmc-keyed-entry-1"   # first item of a data file written by this class
@@ -236,13 +237,14 @@ class _SafeIndex(IndexDataCacheFile):
                 taken = set(overloads.values())
                 name = next(n for n in map(self._data_name, itertools.count(1)) if n not in taken)
                 overloads[key] = name
-            self._save_data(name, (self._KEYED, key, data))
+            self._save_data(name, (self._KEYED, self._source_stamp, key, data))
             self._save_index(overloads)
 
     def load(self, key):
         data = super().load(key)
-        if isinstance(data, tuple) and len(data) == 3 and data[0] == self._KEYED and data[1] == key:
-            return data[2]
+        if (isinstance(data, tuple) and len(data) == 4 and data[0] == self._KEYED
+                and data[1] == self._source_stamp and data[2] == key):
+            return data[3]
         return None   # no entry, or a file that holds another entry (or was not written by this class)
 
 
