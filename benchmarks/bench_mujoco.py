@@ -101,20 +101,13 @@ def agreement(m: mujoco.MjModel, urdf: str, q0: np.ndarray, steps: int = 1220) -
     with RK4 and no friction. Same ODE, same method, same step: round-off apart, the same numbers
     (this checks that both sides simulate the same physics).
     """
-    from tvsmc.sim.integrators import RK4, integrate
-
-    frame = "tool0" if "ur5" in urdf else "tip"
-    plant = from_urdf(urdf, payload_frame=frame, payload=0.0)
-    no_friction = Hardware.ideal(plant.n).compiled(plant.n)[3]
     d = mujoco.MjData(m)
     d.qpos[:] = q0
     state = np.empty((1, mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
     mujoco.mj_getState(m, d, state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
     traj = rollout.rollout(m, d, state, nstep=steps)[0][0]
     q_mj = traj[-1, 1:1 + m.nq]
-    q_ours = integrate(RK4().compiled(), plant.compiled(), no_friction, np.array(q0, dtype=float), np.zeros(plant.n),
-                       np.zeros(plant.n), TS, steps)[0]
-    return float(np.max(np.abs(q_mj - q_ours)))
+    return float(np.max(np.abs(q_mj - unforced_q(urdf, q0, steps))))
 
 
 def ur5_experiment() -> Experiment:
@@ -228,7 +221,7 @@ def unforced_q(urdf: str, q0: np.ndarray, steps: int) -> np.ndarray:
     """tvsmc's RK4 of the unforced motion from rest at q0 (no payload, no friction): q after ``steps``."""
     from tvsmc.sim.integrators import RK4, integrate
 
-    plant = from_urdf(urdf, payload_frame="tool0", payload=0.0)
+    plant = from_urdf(urdf, payload_frame="tool0" if "ur5" in urdf else "tip", payload=0.0)
     no_friction = Hardware.ideal(plant.n).compiled(plant.n)[3]
     return integrate(RK4().compiled(), plant.compiled(), no_friction, np.array(q0, dtype=float), np.zeros(plant.n),
                      np.zeros(plant.n), TS, steps)[0]

@@ -263,16 +263,12 @@ def _locked(path: str):
     except (ImportError, OSError):
         yield
         return
-    with f:
+    with f:   # closing the file releases the lock
         try:
             fcntl.flock(f.fileno(), fcntl.LOCK_EX)
         except OSError:
-            yield
-            return
-        try:
-            yield
-        finally:
-            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+            pass   # a file system without flock: unlocked
+        yield
 
 
 class _PackageCache(FunctionCache):
